@@ -83,25 +83,40 @@ inline Vec3 coulomb_limit(const Vec3& trial, double limit_N, double ks_N_per_m,
 
 }  // namespace detail
 
+// The step given the step's relative motion and the carry of the history's plane, built from
+// h.normal (or n when h has no history) to n with m.twirl_rad: an engine that updates several
+// laws on the same pair computes both once.
 inline LinearContactResult linear_compression_only_step(const CompressionLinearParams& p,
-                                                        const ShearHistory& h,
-                                                        const ContactKinematics& kin,
-                                                        double overlap_m, double dt_s) {
+                                                        const ShearHistory& h, const Vec3& n,
+                                                        double overlap_m, const RelativeMotion& m,
+                                                        const PlaneCarry& carry) {
   LinearContactResult r;
-  const Vec3& n = kin.normal;
   r.state.normal = n;
   if (overlap_m <= 0.0) return r;  // not touching: no force, history dropped
   r.kn_N_per_m = p.kn_N_per_m;
   r.ks_N_per_m = p.ks_N_per_m;
-  const RelativeMotion m = relative_motion(kin, dt_s);
-  const Vec3 n_old = h.normal.squaredNorm() > 0.0 ? h.normal : n;
-  const Vec3 fs_old = carry_into_contact_plane(h.fs_N, n_old, n, m.twirl_rad);
+  const Vec3 fs_old = carry(h.fs_N);
   r.normal_force_N = p.kn_N_per_m * overlap_m;
   const Vec3 trial = fs_old - p.ks_N_per_m * m.du_s_m;
   r.state.fs_N = detail::coulomb_limit(trial, p.friction * r.normal_force_N, p.ks_N_per_m,
                                        r.slip_energy_J, r.sliding);
   r.force_on_a_N = -(r.normal_force_N * n + r.state.fs_N);
   return r;
+}
+
+inline LinearContactResult linear_compression_only_step(const CompressionLinearParams& p,
+                                                        const ShearHistory& h,
+                                                        const ContactKinematics& kin,
+                                                        double overlap_m, double dt_s) {
+  const Vec3& n = kin.normal;
+  if (overlap_m <= 0.0) {
+    LinearContactResult r;
+    r.state.normal = n;
+    return r;
+  }
+  const RelativeMotion m = relative_motion(kin, dt_s);
+  const Vec3 n_old = h.normal.squaredNorm() > 0.0 ? h.normal : n;
+  return linear_compression_only_step(p, h, n, overlap_m, m, PlaneCarry(n_old, n, m.twirl_rad));
 }
 
 // ---- contact bond ------------------------------------------------------------------------------
@@ -159,14 +174,15 @@ inline double contact_bond_strain_energy(const ContactBondParams& p, const Conta
   return 0.5 * kn * overlap_m * overlap_m + detail::spring_energy(s.fs_N.squaredNorm(), ks);
 }
 
+// The step given the step's relative motion and the carry of the stored plane, built from
+// s.normal (or n when unset) to n with m.twirl_rad (see linear_compression_only_step).
 inline ContactBondResult contact_bond_step(const ContactBondParams& p, const ContactBondState& s,
-                                           const ContactKinematics& kin, double overlap_m,
-                                           double dt_s) {
+                                           const Vec3& n, double overlap_m, const RelativeMotion& m,
+                                           const PlaneCarry& carry) {
   ContactBondResult r;
-  const Vec3& n = kin.normal;
   if (!s.bonded) {
     const LinearContactResult u = linear_compression_only_step(
-        p.linear, ShearHistory{s.fs_N, s.normal}, kin, overlap_m, dt_s);
+        p.linear, ShearHistory{s.fs_N, s.normal}, n, overlap_m, m, carry);
     r.state = ContactBondState{u.state.fs_N, u.state.normal, false};
     r.force_on_a_N = u.force_on_a_N;
     r.normal_force_N = u.normal_force_N;
@@ -176,9 +192,7 @@ inline ContactBondResult contact_bond_step(const ContactBondParams& p, const Con
     r.ks_N_per_m = u.ks_N_per_m;
     return r;
   }
-  const RelativeMotion m = relative_motion(kin, dt_s);
-  const Vec3 n_old = s.normal.squaredNorm() > 0.0 ? s.normal : n;
-  const Vec3 fs = carry_into_contact_plane(s.fs_N, n_old, n, m.twirl_rad) - p.ks_N_per_m * m.du_s_m;
+  const Vec3 fs = carry(s.fs_N) - p.ks_N_per_m * m.du_s_m;
   // Two half-springs, each active on its own side of zero overlap.
   const double fn =
       p.linear.kn_N_per_m * std::max(overlap_m, 0.0) + p.kn_N_per_m * std::min(overlap_m, 0.0);
@@ -214,6 +228,15 @@ inline ContactBondResult contact_bond_step(const ContactBondParams& p, const Con
   }
   r.break_energy_J = energy_before - contact_bond_strain_energy(p, r.state, overlap_m);
   return r;
+}
+
+inline ContactBondResult contact_bond_step(const ContactBondParams& p, const ContactBondState& s,
+                                           const ContactKinematics& kin, double overlap_m,
+                                           double dt_s) {
+  const Vec3& n = kin.normal;
+  const RelativeMotion m = relative_motion(kin, dt_s);
+  const Vec3 n_old = s.normal.squaredNorm() > 0.0 ? s.normal : n;
+  return contact_bond_step(p, s, n, overlap_m, m, PlaneCarry(n_old, n, m.twirl_rad));
 }
 
 }  // namespace boxdem::laws

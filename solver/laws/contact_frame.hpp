@@ -62,23 +62,31 @@ inline RelativeMotion relative_motion(const ContactKinematics& k, double dt_s) {
 // parallel bond carries its shear force and its bending moment).
 class PlaneCarry {
  public:
+  // The divisions are done here, once per step, because the carry is applied two or three times
+  // per bond (shear force, bending moment, the contact bond's shear force) and was a third of a
+  // pad-bearing box test's time when each application divided twice.
   PlaneCarry(const Vec3& n_old, const Vec3& n_new, double twirl_rad)
-      : n_new_(n_new), k_(n_old.cross(n_new)), c_(n_old.dot(n_new)), t_(0.5 * twirl_rad) {
-    one_plus_c_ = 1.0 + c_;
-  }
-  Vec3 operator()(const Vec3& v) const {
+      : n_new_(n_new), k_(n_old.cross(n_new)), c_(n_old.dot(n_new)) {
+    const double one_plus_c = 1.0 + c_;
     // 1 + c -> 0 means the normal flipped within one step, which no physical step does; there the
     // rotation is undefined and a projection is the least surprising answer.
-    Vec3 tilted =
-        one_plus_c_ > 1e-12 ? Vec3(c_ * v + k_.cross(v) + k_ * (k_.dot(v) / one_plus_c_)) : v;
+    tilt_ = one_plus_c > 1e-12;
+    inv_one_plus_c_ = tilt_ ? 1.0 / one_plus_c : 0.0;
+    const double t = 0.5 * twirl_rad;
+    const double inv = 1.0 / (1.0 + t * t);
+    twirl_cos_ = (1.0 - t * t) * inv;
+    twirl_sin_ = 2.0 * t * inv;
+  }
+  Vec3 operator()(const Vec3& v) const {
+    Vec3 tilted = tilt_ ? Vec3(c_ * v + k_.cross(v) + k_ * (k_.dot(v) * inv_one_plus_c_)) : v;
     tilted -= n_new_ * n_new_.dot(tilted);
-    const double t2 = t_ * t_;
-    return ((1.0 - t2) * tilted + (2.0 * t_) * n_new_.cross(tilted)) / (1.0 + t2);
+    return twirl_cos_ * tilted + twirl_sin_ * n_new_.cross(tilted);
   }
 
  private:
   Vec3 n_new_, k_;
-  double c_, t_, one_plus_c_ = 0.0;
+  double c_ = 1.0, inv_one_plus_c_ = 0.0, twirl_cos_ = 1.0, twirl_sin_ = 0.0;
+  bool tilt_ = false;
 };
 
 inline Vec3 carry_into_contact_plane(const Vec3& v, const Vec3& n_old, const Vec3& n_new,

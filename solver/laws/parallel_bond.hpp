@@ -111,29 +111,26 @@ inline double parallel_bond_strain_energy(const ParallelBondParams& p,
          spring(s.mb_Nm.squaredNorm(), p.kn_Pa_per_m * sec.inertia_m4);
 }
 
+// The step given the step's relative motion and the carry of the stored plane, built from
+// s.normal (or n when unset) to n with m.twirl_rad: a pair that also has a contact bond shares
+// both with it.
 inline ParallelBondResult parallel_bond_step(const ParallelBondParams& p,
                                              const ParallelBondSection& sec,
-                                             const ParallelBondState& s,
-                                             const ContactKinematics& kin, double dt_s) {
+                                             const ParallelBondState& s, const Vec3& n,
+                                             const RelativeMotion& m, const PlaneCarry& carry) {
   ParallelBondResult r;
   if (s.broken) {
     r.state = s;
     return r;
   }
-  const Vec3& n = kin.normal;
   r.kn_N_per_m = p.kn_Pa_per_m * sec.area_m2;
   r.ks_N_per_m = p.ks_Pa_per_m * sec.area_m2;
   r.kbend_Nm_per_rad = p.kn_Pa_per_m * sec.inertia_m4;
   r.ktwist_Nm_per_rad = p.ks_Pa_per_m * sec.polar_m4;
 
-  const RelativeMotion m = relative_motion(kin, dt_s);
-  // A bond whose normal was never set is taken as made across the current normal.
-  const Vec3 n_old = s.normal.squaredNorm() > 0.0 ? s.normal : n;
-
   ParallelBondState& out = r.state;
   out.normal = n;
   out.fn_N = s.fn_N + r.kn_N_per_m * m.du_n_m;
-  const PlaneCarry carry(n_old, n, m.twirl_rad);
   out.fs_N = carry(s.fs_N) - r.ks_N_per_m * m.du_s_m;
   out.mt_Nm = s.mt_Nm - r.ktwist_Nm_per_rad * m.dtheta_t_rad;
   out.mb_Nm = carry(s.mb_Nm) - r.kbend_Nm_per_rad * m.dtheta_b_rad;
@@ -159,6 +156,22 @@ inline ParallelBondResult parallel_bond_step(const ParallelBondParams& p,
   r.force_on_a_N = out.fn_N * n - out.fs_N;
   r.moment_on_a_Nm = -(out.mt_Nm * n + out.mb_Nm);
   return r;
+}
+
+inline ParallelBondResult parallel_bond_step(const ParallelBondParams& p,
+                                             const ParallelBondSection& sec,
+                                             const ParallelBondState& s,
+                                             const ContactKinematics& kin, double dt_s) {
+  if (s.broken) {
+    ParallelBondResult r;
+    r.state = s;
+    return r;
+  }
+  const Vec3& n = kin.normal;
+  const RelativeMotion m = relative_motion(kin, dt_s);
+  // A bond whose normal was never set is taken as made across the current normal.
+  const Vec3 n_old = s.normal.squaredNorm() > 0.0 ? s.normal : n;
+  return parallel_bond_step(p, sec, s, n, m, PlaneCarry(n_old, n, m.twirl_rad));
 }
 
 }  // namespace boxdem::laws

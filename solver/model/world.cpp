@@ -337,11 +337,19 @@ void World::compute_bonds() {
     kin.rel_velocity_m_s = vb - (bodies_.v[ba] + bodies_.omega[ba].cross(c - bodies_.x[ba]));
     kin.omega_a_rad_s = bodies_.omega[ba];
     kin.omega_b_rad_s = wb;
+    // A pad pair has both parts; they see the same motion and, having been updated together since
+    // bonding, the same stored normal, so the motion and the plane carry are set up once.
+    const laws::RelativeMotion motion = laws::relative_motion(kin, dt);
+    const Vec3& cb_normal = bonds_.cb[i].normal;
+    const Vec3& pb_normal = bonds_.pb[i].normal;
+    const Vec3 n_old_cb = cb_normal.squaredNorm() > 0.0 ? cb_normal : nrm;
+    const Vec3 n_old_pb = pb_normal.squaredNorm() > 0.0 ? pb_normal : nrm;
+    const laws::PlaneCarry carry(cb_on ? n_old_cb : n_old_pb, nrm, motion.twirl_rad);
     Vec3 f = Vec3::Zero(), m = Vec3::Zero();
     double k_lin = 0.0, k_rot = 0.0, energy = 0.0;
     if (cb_on) {
       const laws::ContactBondResult r =
-          laws::contact_bond_step(kind.cb, bonds_.cb[i], kin, overlap, dt);
+          laws::contact_bond_step(kind.cb, bonds_.cb[i], nrm, overlap, motion, carry);
       bonds_.cb[i] = r.state;
       f += r.force_on_a_N;
       k_lin += r.kn_N_per_m + r.ks_N_per_m;
@@ -358,7 +366,11 @@ void World::compute_bonds() {
     }
     if (pb_on) {
       const laws::ParallelBondResult r =
-          laws::parallel_bond_step(kind.pb, bonds_.section[i], bonds_.pb[i], kin, dt);
+          !cb_on || n_old_pb == n_old_cb
+              ? laws::parallel_bond_step(kind.pb, bonds_.section[i], bonds_.pb[i], nrm, motion,
+                                         carry)
+              : laws::parallel_bond_step(kind.pb, bonds_.section[i], bonds_.pb[i], nrm, motion,
+                                         laws::PlaneCarry(n_old_pb, nrm, motion.twirl_rad));
       bonds_.pb[i] = r.state;
       f += r.force_on_a_N;
       m += r.moment_on_a_Nm;
