@@ -50,6 +50,11 @@ struct ParallelBondSection {
   double area_m2 = 0.0;
   double inertia_m4 = 0.0;  // I, second moment about a diameter
   double polar_m4 = 0.0;    // J = 2 I
+  // Rim-stress factors, so the failure check of every step multiplies instead of dividing:
+  // sigma = F_n / A + beta |M_b| R / I, tau = |F_s| / A + beta |M_t| R / J.
+  double inv_area_per_m2 = 0.0;
+  double bending_stress_per_Nm = 0.0;   // R / I
+  double twisting_stress_per_Nm = 0.0;  // R / J
 };
 
 // radius_b_m = +infinity for a wall (std::numeric_limits<double>::infinity()), so that
@@ -62,6 +67,9 @@ inline ParallelBondSection parallel_bond_section(const ParallelBondParams& p, do
   s.area_m2 = kPi * r2;
   s.inertia_m4 = 0.25 * kPi * r2 * r2;
   s.polar_m4 = 2.0 * s.inertia_m4;
+  s.inv_area_per_m2 = 1.0 / s.area_m2;
+  s.bending_stress_per_Nm = s.radius_m / s.inertia_m4;
+  s.twisting_stress_per_Nm = s.radius_m / s.polar_m4;
   return s;
 }
 
@@ -135,10 +143,10 @@ inline ParallelBondResult parallel_bond_step(const ParallelBondParams& p,
   out.mt_Nm = s.mt_Nm - r.ktwist_Nm_per_rad * m.dtheta_t_rad;
   out.mb_Nm = carry(s.mb_Nm) - r.kbend_Nm_per_rad * m.dtheta_b_rad;
 
-  r.sigma_Pa = out.fn_N / sec.area_m2 +
-               p.moment_contribution * out.mb_Nm.norm() * sec.radius_m / sec.inertia_m4;
-  r.tau_Pa = out.fs_N.norm() / sec.area_m2 +
-             p.moment_contribution * std::abs(out.mt_Nm) * sec.radius_m / sec.polar_m4;
+  r.sigma_Pa = out.fn_N * sec.inv_area_per_m2 +
+               p.moment_contribution * out.mb_Nm.norm() * sec.bending_stress_per_Nm;
+  r.tau_Pa = out.fs_N.norm() * sec.inv_area_per_m2 +
+             p.moment_contribution * std::abs(out.mt_Nm) * sec.twisting_stress_per_Nm;
 
   if (r.sigma_Pa > p.tensile_strength_Pa) {
     r.failure = BondFailure::kTension;
