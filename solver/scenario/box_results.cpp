@@ -1,6 +1,7 @@
 #include "solver/scenario/box_results.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "solver/core/version.hpp"
 #include "solver/io/h5.hpp"
@@ -35,7 +36,8 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
         {"cycle", c.cycle},
         {"permanent_settlement_mm", 1e3 * c.permanent_settlement_m},
         {"resilient_displacement_mm", 1e3 * c.resilient_displacement_m},
-        {"stiffness_kN_per_mm", c.stiffness_N_per_m * 1e-6},
+        {"stiffness_kN_per_mm",
+         std::isfinite(c.stiffness_N_per_m) ? json(c.stiffness_N_per_m * 1e-6) : json(nullptr)},
         {"interface_particles_min_load", c.interface_particles_min},
         {"interface_particles_max_load", c.interface_particles_max},
         {"interface_contacts_min_load", c.interface_contacts_min},

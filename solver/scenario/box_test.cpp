@@ -269,6 +269,13 @@ void BoxTest::finish_cycle(int k, double t) {
   cur_.permanent_settlement_m = m.permanent_settlement_m;
   cur_.resilient_displacement_m = m.resilient_displacement_m;
   cur_.stiffness_N_per_m = m.stiffness_N_per_m;
+  if (!std::isfinite(m.stiffness_N_per_m)) {
+    record_.warnings.push_back(
+        "cycle " + std::to_string(k) +
+        ": no trackbed stiffness (the sleeper did not rise while unloading: resilient "
+        "displacement " +
+        std::to_string(m.resilient_displacement_m * 1e3) + " mm); the bed may not be settled");
+  }
   cur_.max_contact_force_N = m.max_contact_force_N;
   cur_.mean_contact_force_N = m.mean_contact_force_N;
   cur_.tracking_rms_N = m.tracking_rms_N;

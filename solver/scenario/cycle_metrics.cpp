@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace boxdem::scenario {
 
@@ -35,9 +36,11 @@ CycleMetrics cycle_metrics(const SeriesView& s, double t_begin_s, double t_end_s
   if (m.samples) m.mean_contact_force_N = mean_sum / static_cast<double>(m.samples);
   if (n_err) m.tracking_rms_N = std::sqrt(err2 / static_cast<double>(n_err));
   m.resilient_displacement_m = m.d_peak_m - m.d_end_m;
-  if (have_peak && m.resilient_displacement_m > 0.0) {
-    m.stiffness_N_per_m = (m.peak_force_N - m.end_force_N) / m.resilient_displacement_m;
-  }
+  // A sleeper that kept sinking while unloading (a loose bed) or did not move has no unloading
+  // branch to take Eq. 3 from; NaN says so, where 0 would be averaged as if it were a stiffness.
+  m.stiffness_N_per_m = have_peak && m.resilient_displacement_m > 0.0
+                            ? (m.peak_force_N - m.end_force_N) / m.resilient_displacement_m
+                            : std::numeric_limits<double>::quiet_NaN();
   return m;
 }
 

@@ -20,7 +20,7 @@ struct CycleMetrics {
   double end_force_N = 0.0, d_end_m = 0.0;
   double permanent_settlement_m = 0.0;
   double resilient_displacement_m = 0.0;
-  double stiffness_N_per_m = 0.0;  // 0 when the unloading branch has no extent
+  double stiffness_N_per_m = 0.0;  // NaN when the unloading branch has no extent
   double max_contact_force_N = 0.0;
   double mean_contact_force_N = 0.0;  // time average of the per-sample mean
   double tracking_rms_N = 0.0;        // over samples at t >= track_from_s

@@ -49,8 +49,17 @@ TEST(CycleMetrics, FlatCycleHasNoStiffness) {
   std::vector<double> t{0, 0.1, 0.2}, z{0, 0, 0}, F{5, 5, 5};
   const SeriesView v{t, z, F, F, z, z};
   const CycleMetrics m = cycle_metrics(v, 0, 0.2, 5, 0, 0);
-  EXPECT_EQ(m.stiffness_N_per_m, 0.0);
+  EXPECT_TRUE(std::isnan(m.stiffness_N_per_m));
   EXPECT_EQ(m.samples, 3u);
+}
+
+TEST(CycleMetrics, SinkingWhileUnloadingHasNoStiffness) {
+  // The peak at t = 0.1 is followed by further settlement, so d_peak - d_end < 0.
+  std::vector<double> t{0, 0.1, 0.2}, d{0, 0.001, 0.003}, F{3, 40, 3}, z{0, 0, 0};
+  const SeriesView v{t, d, F, F, z, z};
+  const CycleMetrics m = cycle_metrics(v, 0, 0.2, 3, 0.003, 0);
+  EXPECT_DOUBLE_EQ(m.resilient_displacement_m, -0.002);
+  EXPECT_TRUE(std::isnan(m.stiffness_N_per_m));
 }
 
 }  // namespace
