@@ -288,11 +288,14 @@ void World::compute_bonds() {
   const double t_now = time_;
   // Strain energies only for the energy books (several divisions a bond, needed nowhere else).
   const bool track = settings_.track_energy;
+  // One byte a bond says which parts failed this step (bit 0 contact bond, bit 1 parallel bond);
+  // the event slots are written only on a failure. Resetting a mode byte inside two ~100-byte
+  // slots of every bond, and scanning them again, touched two more cache lines a bond a step.
+  if (bonds_.failed.size() != bonds_.size()) bonds_.failed.assign(bonds_.size(), 0);
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::int64_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    bonds_.pending[i].mode = laws::BondFailure::kNone;
-    bonds_.pending_pb[i].mode = laws::BondFailure::kNone;
+    bonds_.failed[i] = 0;
     const bool cb_on = bonds_.cb[i].bonded;
     const bool pb_on = !bonds_.pb[i].broken;
     if (!cb_on && !pb_on) {
@@ -355,6 +358,7 @@ void World::compute_bonds() {
       k_lin += r.kn_N_per_m + r.ks_N_per_m;
       if (track) energy += laws::contact_bond_strain_energy(kind.cb, r.state, overlap);
       if (r.failure != laws::BondFailure::kNone) {
+        bonds_.failed[i] |= 1u;
         BondEvent& e = bonds_.pending[i];
         e.time_s = t_now;
         e.part = BondEvent::Part::kContactBond;
@@ -378,6 +382,7 @@ void World::compute_bonds() {
       k_rot += r.kbend_Nm_per_rad + r.ktwist_Nm_per_rad;
       if (track) energy += laws::parallel_bond_strain_energy(kind.pb, bonds_.section[i], r.state);
       if (r.failure != laws::BondFailure::kNone) {
+        bonds_.failed[i] |= 2u;
         BondEvent& e = bonds_.pending_pb[i];
         e.time_s = t_now;
         e.part = BondEvent::Part::kParallelBond;
@@ -393,12 +398,13 @@ void World::compute_bonds() {
     bonds_.torque_b[i] = (c - xb_centre).cross(-f) - m;
     bonds_.stiffness[i] = k_lin;
     bonds_.rot_stiffness[i] = k_rot;
-    bonds_.energy[i] = energy;
+    if (track) bonds_.energy[i] = energy;
   }
 
   // Failures in bond order, so the event list is the same on any thread count.
   bool contact_bond_broke = false;
   for (std::size_t i = 0; i < bonds_.size(); ++i) {
+    if (bonds_.failed[i] == 0) continue;
     for (BondEvent* e : {&bonds_.pending[i], &bonds_.pending_pb[i]}) {
       if (e->mode == laws::BondFailure::kNone) continue;
       BondEvent ev = *e;

@@ -328,6 +328,7 @@ class World {
     std::vector<double> stiffness, rot_stiffness, energy;
     std::vector<BondEvent> pending;  // failures found this step (slot per bond; mode kNone = none)
     std::vector<BondEvent> pending_pb;
+    std::vector<std::uint8_t> failed;  // this step's failures: bit 0 contact bond, bit 1 parallel
     std::size_t size() const { return a.size(); }
   };
   BondStore bonds_;
