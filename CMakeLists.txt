@@ -40,13 +40,6 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 find_package(Threads REQUIRED)
 
-execute_process(COMMAND git describe --always --dirty --tags
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE BOXDEM_GIT_VERSION
-                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT BOXDEM_GIT_VERSION)
-  set(BOXDEM_GIT_VERSION "unknown")
-endif()
-
 add_subdirectory(schemas)
 add_subdirectory(solver)
 add_subdirectory(service)

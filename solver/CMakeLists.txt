@@ -5,6 +5,15 @@ target_include_directories(boxdem_solver PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(boxdem_solver PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
                                            hdf5::hdf5 boxdem_schemas)
 # Only version.cpp sees the version strings: were they on the whole library, every commit (a new
-# `git describe`) would recompile everything.
+# `git describe`) would recompile everything. The git description is regenerated at every build.
+set(BOXDEM_GIT_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/boxdem_git_version.hpp)
+add_custom_target(boxdem_git_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${BOXDEM_GIT_VERSION_HEADER}
+          -P ${CMAKE_SOURCE_DIR}/cmake/git_version.cmake
+  BYPRODUCTS ${BOXDEM_GIT_VERSION_HEADER}
+  COMMENT "git describe for the code version")
+add_dependencies(boxdem_solver boxdem_git_version)
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/version.cpp PROPERTIES
-  COMPILE_DEFINITIONS "BOXDEM_VERSION=\"${PROJECT_VERSION}\";BOXDEM_GIT_VERSION=\"${BOXDEM_GIT_VERSION}\"")
+  COMPILE_DEFINITIONS "BOXDEM_VERSION=\"${PROJECT_VERSION}\""
+  INCLUDE_DIRECTORIES ${CMAKE_BINARY_DIR}/generated
+  OBJECT_DEPENDS ${BOXDEM_GIT_VERSION_HEADER})

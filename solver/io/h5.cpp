@@ -447,7 +447,8 @@ std::string Object::attr_string(std::string_view name) const {
   const hid_t attr = a.attr.get();
   return read_string_value(
       h_.get(), a.type.get(), a.space.get(),
-      [attr](hid_t mem, void* buf) { return H5Aread(attr, mem, buf); }, "@" + std::string(name));
+      [attr](hid_t mem, void* buf) { return H5Aread(attr, mem, buf); },
+      std::string("@").append(name));  // appended: GCC 12 -Wrestrict false positive on "@" + s
 }
 
 double Object::attr_double(std::string_view name) const {

@@ -17,7 +17,9 @@ std::string format_double(double v) {
 }
 
 std::string absolute_h5_path(std::string_view p) {
-  return p.empty() || p.front() != '/' ? "/" + std::string(p) : std::string(p);
+  if (!p.empty() && p.front() == '/') return std::string(p);
+  std::string out = "/";  // appended: see dimensions() below on GCC 12's -Wrestrict
+  return out.append(p);
 }
 
 // What the XML needs to know about one referenced dataset.
@@ -76,7 +78,9 @@ std::string number_type(DType t) {
 
 std::string dimensions(const ArrayInfo& a) {
   std::string d = std::to_string(a.shape[0]);
-  if (a.shape.size() == 2) d += " " + std::to_string(a.shape[1]);
+  // Appended rather than concatenated: GCC 12 at -O3 warns falsely (-Wrestrict, GCC bug 105329)
+  // on " " + std::to_string(...).
+  if (a.shape.size() == 2) d.append(" ").append(std::to_string(a.shape[1]));
   return d;
 }
 
