@@ -115,8 +115,8 @@ inline LinearContactResult linear_compression_only_step(const CompressionLinearP
     return r;
   }
   const RelativeMotion m = relative_motion(kin, dt_s);
-  const Vec3 n_old = h.normal.squaredNorm() > 0.0 ? h.normal : n;
-  return linear_compression_only_step(p, h, n, overlap_m, m, PlaneCarry(n_old, n, m.twirl_rad));
+  return linear_compression_only_step(p, h, n, overlap_m, m,
+                                      carry_from_stored(h.normal, n, m.twirl_rad));
 }
 
 // ---- contact bond ------------------------------------------------------------------------------
@@ -235,8 +235,7 @@ inline ContactBondResult contact_bond_step(const ContactBondParams& p, const Con
                                            double dt_s) {
   const Vec3& n = kin.normal;
   const RelativeMotion m = relative_motion(kin, dt_s);
-  const Vec3 n_old = s.normal.squaredNorm() > 0.0 ? s.normal : n;
-  return contact_bond_step(p, s, n, overlap_m, m, PlaneCarry(n_old, n, m.twirl_rad));
+  return contact_bond_step(p, s, n, overlap_m, m, carry_from_stored(s.normal, n, m.twirl_rad));
 }
 
 }  // namespace boxdem::laws

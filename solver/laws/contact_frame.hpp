@@ -89,6 +89,13 @@ class PlaneCarry {
   bool tilt_ = false;
 };
 
+// The carry of a law's stored plane: a history whose normal was never set (zero) is taken as made
+// across the current normal.
+inline PlaneCarry carry_from_stored(const Vec3& stored_normal, const Vec3& n_new,
+                                    double twirl_rad) {
+  return PlaneCarry(stored_normal.squaredNorm() > 0.0 ? stored_normal : n_new, n_new, twirl_rad);
+}
+
 inline Vec3 carry_into_contact_plane(const Vec3& v, const Vec3& n_old, const Vec3& n_new,
                                      double twirl_rad) {
   return PlaneCarry(n_old, n_new, twirl_rad)(v);

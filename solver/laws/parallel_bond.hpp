@@ -177,9 +177,7 @@ inline ParallelBondResult parallel_bond_step(const ParallelBondParams& p,
   }
   const Vec3& n = kin.normal;
   const RelativeMotion m = relative_motion(kin, dt_s);
-  // A bond whose normal was never set is taken as made across the current normal.
-  const Vec3 n_old = s.normal.squaredNorm() > 0.0 ? s.normal : n;
-  return parallel_bond_step(p, sec, s, n, m, PlaneCarry(n_old, n, m.twirl_rad));
+  return parallel_bond_step(p, sec, s, n, m, carry_from_stored(s.normal, n, m.twirl_rad));
 }
 
 }  // namespace boxdem::laws

@@ -345,9 +345,8 @@ void World::compute_bonds() {
     const laws::RelativeMotion motion = laws::relative_motion(kin, dt);
     const Vec3& cb_normal = bonds_.cb[i].normal;
     const Vec3& pb_normal = bonds_.pb[i].normal;
-    const Vec3 n_old_cb = cb_normal.squaredNorm() > 0.0 ? cb_normal : nrm;
-    const Vec3 n_old_pb = pb_normal.squaredNorm() > 0.0 ? pb_normal : nrm;
-    const laws::PlaneCarry carry(cb_on ? n_old_cb : n_old_pb, nrm, motion.twirl_rad);
+    const laws::PlaneCarry carry =
+        laws::carry_from_stored(cb_on ? cb_normal : pb_normal, nrm, motion.twirl_rad);
     Vec3 f = Vec3::Zero(), m = Vec3::Zero();
     double k_lin = 0.0, k_rot = 0.0, energy = 0.0;
     if (cb_on) {
@@ -370,11 +369,10 @@ void World::compute_bonds() {
     }
     if (pb_on) {
       const laws::ParallelBondResult r =
-          !cb_on || n_old_pb == n_old_cb
-              ? laws::parallel_bond_step(kind.pb, bonds_.section[i], bonds_.pb[i], nrm, motion,
-                                         carry)
-              : laws::parallel_bond_step(kind.pb, bonds_.section[i], bonds_.pb[i], nrm, motion,
-                                         laws::PlaneCarry(n_old_pb, nrm, motion.twirl_rad));
+          laws::parallel_bond_step(kind.pb, bonds_.section[i], bonds_.pb[i], nrm, motion,
+                                   !cb_on || pb_normal == cb_normal
+                                       ? carry
+                                       : laws::carry_from_stored(pb_normal, nrm, motion.twirl_rad));
       bonds_.pb[i] = r.state;
       f += r.force_on_a_N;
       m += r.moment_on_a_Nm;
@@ -404,10 +402,11 @@ void World::compute_bonds() {
   // Failures in bond order, so the event list is the same on any thread count.
   bool contact_bond_broke = false;
   for (std::size_t i = 0; i < bonds_.size(); ++i) {
-    if (bonds_.failed[i] == 0) continue;
-    for (BondEvent* e : {&bonds_.pending[i], &bonds_.pending_pb[i]}) {
-      if (e->mode == laws::BondFailure::kNone) continue;
-      BondEvent ev = *e;
+    const std::uint8_t failed = bonds_.failed[i];
+    if (failed == 0) continue;
+    for (unsigned part = 0; part < 2; ++part) {
+      if (!(failed & (1u << part))) continue;
+      BondEvent ev = part == 0 ? bonds_.pending[i] : bonds_.pending_pb[i];
       const double lost =
           ev.part == BondEvent::Part::kContactBond ? ev.sigma_Pa : ev.tensile_force_N;
       if (ev.part == BondEvent::Part::kContactBond) {
@@ -423,7 +422,6 @@ void World::compute_bonds() {
       ev.wall = bonds_.to_wall[i] != 0;
       ev.position = bonds_.point[i];
       bond_events_.push_back(ev);
-      e->mode = laws::BondFailure::kNone;
     }
   }
   if (contact_bond_broke) bond_index_dirty_ = true;

@@ -326,9 +326,11 @@ class World {
     // Per-step output.
     std::vector<Vec3> force, torque_a, torque_b, point;
     std::vector<double> stiffness, rot_stiffness, energy;
-    std::vector<BondEvent> pending;  // failures found this step (slot per bond; mode kNone = none)
+    // This step's failures: bit 0 contact bond, bit 1 parallel bond. A slot of `pending` or
+    // `pending_pb` holds an event only in a step whose bit for it is set.
+    std::vector<std::uint8_t> failed;
+    std::vector<BondEvent> pending;
     std::vector<BondEvent> pending_pb;
-    std::vector<std::uint8_t> failed;  // this step's failures: bit 0 contact bond, bit 1 parallel
     std::size_t size() const { return a.size(); }
   };
   BondStore bonds_;

@@ -378,7 +378,7 @@ TEST(H5, FilesOnSeveralThreads) {
   std::vector<int> ok(4, 0);
   for (int k = 0; k < 4; ++k) {
     threads.emplace_back([&, k] {
-      const auto p = dir / ("t" + std::to_string(k) + ".h5");
+      const auto p = dir / std::string("t").append(std::to_string(k)).append(".h5");
       {
         File f = File::create(p);
         Dataset s = f.create_series<double>("x", 0, "1");

@@ -72,7 +72,8 @@ inline ProcessResult run_python(const std::filesystem::path& dir, const std::str
     out << script;
   }
   std::string cmd = std::string(kSystemPython) + " " + shell_quote(file.string());
-  for (const auto& a : args) cmd += " " + shell_quote(a);
+  for (const auto& a : args)
+    cmd.append(" ").append(shell_quote(a));  // not " " + s: GCC 12 -Wrestrict
   cmd += " 2>&1";
   ProcessResult r;
   FILE* p = ::popen(cmd.c_str(), "r");

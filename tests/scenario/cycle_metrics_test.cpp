@@ -2,8 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
+#include "solver/scenario/box_results.hpp"
+#include "solver/scenario/box_test.hpp"
 #include "solver/scenario/cycle_metrics.hpp"
+#include "solver/spec/job_spec.hpp"
 
 namespace boxdem::scenario {
 namespace {
@@ -60,6 +64,21 @@ TEST(CycleMetrics, SinkingWhileUnloadingHasNoStiffness) {
   const CycleMetrics m = cycle_metrics(v, 0, 0.2, 3, 0.003, 0);
   EXPECT_DOUBLE_EQ(m.resilient_displacement_m, -0.002);
   EXPECT_TRUE(std::isnan(m.stiffness_N_per_m));
+}
+
+TEST(CycleMetrics, SummaryWritesAnUndefinedStiffnessAsNull) {
+  // A campaign averages every number of a summary row; a missing stiffness must not be one.
+  BoxTestRecord rec;
+  CycleRecord c;
+  c.cycle = 1;
+  c.stiffness_N_per_m = std::numeric_limits<double>::quiet_NaN();
+  rec.cycles.push_back(c);
+  c.cycle = 2;
+  c.stiffness_N_per_m = 2.5e7;
+  rec.cycles.push_back(c);
+  const auto j = summarize(spec::parse_job_spec(nlohmann::json::object()), rec);
+  EXPECT_TRUE(j["cycles"][0]["stiffness_kN_per_mm"].is_null()) << j["cycles"][0].dump();
+  EXPECT_DOUBLE_EQ(j["cycles"][1]["stiffness_kN_per_mm"].get<double>(), 25.0);
 }
 
 }  // namespace

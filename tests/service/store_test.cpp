@@ -223,7 +223,7 @@ TEST_F(StoreTest, ConcurrentClaimsNeverShareAJob) {
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&, t] {
       Store own{Store::Options{db}};  // a separate connection, as another process would have
-      while (auto c = own.claim("w" + std::to_string(t), 30)) {
+      while (auto c = own.claim(std::string("w").append(std::to_string(t)), 30)) {
         std::lock_guard lock(m);
         claimed.insert(c->job_id);
       }
