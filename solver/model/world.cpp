@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "solver/dynamics/rotation.hpp"
+#include "solver/dynamics/stability.hpp"
 
 namespace boxdem {
 
@@ -798,15 +799,16 @@ void World::compute_wall_contacts() {
   }
 }
 
+template <bool kStiffness>
 void World::gather_body(std::size_t b) {
   // Contacts of each pebble in CSR order, then pebbles in body order: a fixed summation order,
-  // whichever thread does it.
+  // whichever thread does it. The stiffnesses are only needed when dt is re-estimated.
   Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-  double k_sum = 0.0, k_rot = 0.0;
+  double k_sum = 0.0, k_bond_rot = 0.0;
+  Mat3 k_rot = Mat3::Zero();
   const Vec3 xb = bodies_.x[b];
   for (auto p = bodies_.pebble_begin[b]; p < bodies_.pebble_begin[b + 1]; ++p) {
     Vec3 fp = Vec3::Zero(), tp = Vec3::Zero();
-    double kp = 0.0;
     const Vec3 xp = pebbles_.x[p];
     for (auto e = pebble_entry_begin_[p]; e < pebble_entry_begin_[p + 1]; ++e) {
       const std::uint32_t entry = pebble_entries_[e];
@@ -815,15 +817,20 @@ void World::gather_body(std::size_t b) {
       const Vec3 fk = (entry & 1u) ? Vec3(-pairs_.force[k]) : pairs_.force[k];
       fp += fk;
       tp += (pairs_.point[k] - xp).cross(fk);
-      kp += pairs_.stiffness[k];
+      if constexpr (kStiffness) {
+        k_sum += pairs_.stiffness[k];
+        dynamics::add_lever_spring(k_rot, pairs_.stiffness[k], pairs_.point[k] - xb);
+      }
     }
     for (auto k = pebble_wall_begin_[p]; k < pebble_wall_begin_[p + 1]; ++k) {
       if (!wall_pairs_.active[k]) continue;
       fp += wall_pairs_.force[k];
       tp += (wall_pairs_.point[k] - xp).cross(wall_pairs_.force[k]);
-      kp += wall_pairs_.stiffness[k];
+      if constexpr (kStiffness) {
+        k_sum += wall_pairs_.stiffness[k];
+        dynamics::add_lever_spring(k_rot, wall_pairs_.stiffness[k], wall_pairs_.point[k] - xb);
+      }
     }
-    double k_rot_extra = 0.0;
     for (auto e = bond_entry_begin_[p]; e < bond_entry_begin_[p + 1]; ++e) {
       const std::uint32_t entry = bond_entries_[e];
       const std::uint32_t i = entry >> 1;
@@ -834,29 +841,34 @@ void World::gather_body(std::size_t b) {
         fp += bonds_.force[i];
         tp += bonds_.torque_a[i];
       }
-      kp += bonds_.stiffness[i];
-      k_rot_extra += bonds_.rot_stiffness[i];
+      if constexpr (kStiffness) {
+        k_sum += bonds_.stiffness[i];
+        dynamics::add_lever_spring(k_rot, bonds_.stiffness[i], bonds_.point[i] - xb);
+        k_bond_rot += bonds_.rot_stiffness[i];
+      }
     }
-    const Vec3 arm = xp - xb;
     f += fp;
-    t += arm.cross(fp) + tp;
-    k_sum += kp;
-    const double lever = arm.norm() + pebbles_.radius[p];
-    k_rot += kp * lever * lever + k_rot_extra;
+    t += (xp - xb).cross(fp) + tp;
   }
   bodies_.force[b] = f;
   bodies_.torque[b] = t;
-  body_stiffness_[b] = k_sum;
-  body_rot_stiffness_[b] = k_rot;
+  if constexpr (kStiffness) {
+    body_stiffness_[b] = k_sum;
+    // Bending and twisting springs resist a turn about any axis with at most their own stiffness.
+    k_rot.diagonal().array() += k_bond_rot;
+    body_rot_omega2_[b] = k_rot.trace() > 0.0 ? dynamics::max_rotational_omega2(k_rot, bodies_.q[b],
+                                                                                bodies_.inertia[b])
+                                              : 0.0;
+  }
 }
 
 void World::gather_forces() {
   const auto nb = static_cast<std::int64_t>(bodies_.size());
   body_stiffness_.resize(bodies_.size());
-  body_rot_stiffness_.resize(bodies_.size());
+  body_rot_omega2_.resize(bodies_.size());
 #pragma omp parallel for schedule(static) if (static_cast <std::int64_t>(pebbles_.size()) > \
                                               kParallelMin)
-  for (std::int64_t bb = 0; bb < nb; ++bb) gather_body(static_cast<std::size_t>(bb));
+  for (std::int64_t bb = 0; bb < nb; ++bb) gather_body<true>(static_cast<std::size_t>(bb));
 }
 
 void World::sum_wall_forces() {
@@ -899,10 +911,6 @@ void World::integrate(bool gather) {
   const std::size_t nblocks = (bodies_.size() + kBodyBlock - 1) / kBodyBlock;
   std::vector<double> blk_damp(track ? nblocks : 0, 0.0), blk_kin(track ? nblocks : 0, 0.0),
       blk_pot(track ? nblocks : 0, 0.0);
-  if (gather) {
-    body_stiffness_.resize(bodies_.size());
-    body_rot_stiffness_.resize(bodies_.size());
-  }
   double vmax2 = 0.0;
 #pragma omp parallel for schedule(static) reduction( \
     max                                              \
@@ -913,7 +921,7 @@ void World::integrate(bool gather) {
         std::min<std::int64_t>(nb, (blk + 1) * static_cast<std::int64_t>(kBodyBlock));
     for (std::int64_t bb = blk * static_cast<std::int64_t>(kBodyBlock); bb < end; ++bb) {
       const auto b = static_cast<std::size_t>(bb);
-      if (gather) gather_body(b);
+      if (gather) gather_body<false>(b);
       const std::uint8_t flags = bodies_.flags[b];
       const double m = bodies_.mass[b];
       // Translation: central differences with local non-viscous damping per component.
@@ -1062,24 +1070,48 @@ void World::step() {
   for (auto& w : walls_) w.position += w.velocity * dt_;
   time_ += dt_;
   ++steps_;
+  ++steps_by_limit_[static_cast<std::size_t>(step_limit_)];
+}
+
+const char* step_limit_name(StepLimit limit) {
+  switch (limit) {
+    case StepLimit::kFixed:
+      return "fixed";
+    case StepLimit::kCeiling:
+      return "ceiling";
+    case StepLimit::kTranslation:
+      return "translation";
+    case StepLimit::kRotation:
+      return "rotation";
+    case StepLimit::kImpact:
+      return "impact";
+  }
+  return "unknown";
 }
 
 void World::estimate_time_step() {
   const TimeStepSettings& ts = settings_.dt;
   if (!ts.automatic) {
     dt_ = ts.fixed_s;
+    step_limit_ = StepLimit::kFixed;
     return;
   }
   double dt = ts.max_s;
+  StepLimit limit = StepLimit::kCeiling;
+  const auto bound = [&](double candidate, StepLimit why) {
+    if (candidate < dt) {
+      dt = candidate;
+      limit = why;
+    }
+  };
   const std::size_t nb = bodies_.size();
-  if (body_stiffness_.size() == nb) {
+  if (body_stiffness_.size() == nb && body_rot_omega2_.size() == nb) {
     for (std::size_t b = 0; b < nb; ++b) {
       if (body_stiffness_[b] > 0.0) {
-        dt = std::min(dt, ts.safety * std::sqrt(bodies_.mass[b] / body_stiffness_[b]));
+        bound(ts.safety * std::sqrt(bodies_.mass[b] / body_stiffness_[b]), StepLimit::kTranslation);
       }
-      if (body_rot_stiffness_[b] > 0.0 && !(bodies_.flags[b] & kFixRotation)) {
-        dt = std::min(
-            dt, ts.safety * std::sqrt(bodies_.inertia[b].minCoeff() / body_rot_stiffness_[b]));
+      if (body_rot_omega2_[b] > 0.0 && !(bodies_.flags[b] & kFixRotation)) {
+        bound(ts.safety / std::sqrt(body_rot_omega2_[b]), StepLimit::kRotation);
       }
     }
   }
@@ -1087,7 +1119,10 @@ void World::estimate_time_step() {
   // (both present on pebbles, or one on a pebble and one on a wall), with the lightest body and
   // the smallest pebble of each material. Pairing the lightest body with the stiffest pair of the
   // whole table gave pad spheres (26 mg, only soft springs) the step of a 28 GPa impact.
-  if (max_speed_ > 0.0 && nb > 0 && ts.impact_steps > 0.0) {
+  // A wall driven into a resting pebble (a servo-driven sleeper) hits it at the wall's speed.
+  double wall_speed = 0.0;
+  for (const Wall& w : walls_) wall_speed = std::max(wall_speed, w.velocity.norm());
+  if (max_speed_ + wall_speed > 0.0 && nb > 0 && ts.impact_steps > 0.0) {
     const auto nm = static_cast<std::size_t>(table_.size());
     constexpr double kInf = std::numeric_limits<double>::infinity();
     std::vector<double> m_min(nm, kInf), r_min(nm, kInf);
@@ -1114,17 +1149,20 @@ void World::estimate_time_step() {
           const double r_eff = side == 0 ? r_min[a] * r_min[c] / (r_min[a] + r_min[c]) : r_min[a];
           if (m.model == ContactModel::kHertz && m.hertz.e_star_Pa > 0.0) {
             const double e = m.hertz.e_star_Pa;
-            const double t_hertz =
-                2.87 * std::pow(m_eff * m_eff / (r_eff * e * e * max_speed_), 0.2);
-            dt = std::min(dt, t_hertz / ts.impact_steps);
+            const double speed = side == 0 ? max_speed_ : max_speed_ + wall_speed;
+            if (speed <= 0.0) continue;
+            const double t_hertz = 2.87 * std::pow(m_eff * m_eff / (r_eff * e * e * speed), 0.2);
+            bound(t_hertz / ts.impact_steps, StepLimit::kImpact);
           }
           if (m.model == ContactModel::kLinear && m.linear.kn_N_per_m > 0.0)
-            dt = std::min(dt, kPi * std::sqrt(m_eff / m.linear.kn_N_per_m) / ts.impact_steps);
+            bound(kPi * std::sqrt(m_eff / m.linear.kn_N_per_m) / ts.impact_steps,
+                  StepLimit::kImpact);
         }
       }
     }
   }
   dt_ = dt;
+  step_limit_ = limit;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -3,6 +3,7 @@
 // structures of arrays; forces are computed per contact into contact arrays and then gathered per
 // pebble and per body in a fixed order, so a run gives bit-identical results on any thread count.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -116,6 +117,17 @@ struct TimeStepSettings {
   double impact_steps = 10.0;
 };
 
+// Which bound set the current dt, so a run can say what its step count is paying for.
+enum class StepLimit : std::uint8_t {
+  kFixed,        // settings().dt.automatic is off
+  kCeiling,      // settings().dt.max_s
+  kTranslation,  // a body's mass against its summed contact and bond stiffness
+  kRotation,     // a body's smallest principal inertia against its rotational stiffness
+  kImpact,       // the Hertz or linear collision duration at the largest current speed
+};
+inline constexpr std::size_t kStepLimitCount = 5;
+const char* step_limit_name(StepLimit limit);
+
 struct WorldSettings {
   Vec3 gravity = Vec3(0, 0, -9.81);
   double damping = 0.0;  // local non-viscous damping coefficient alpha
@@ -224,6 +236,12 @@ class World {
   Energies current_energies() const;
   std::uint64_t neighbour_rebuilds() const { return rebuilds_; }
   double max_speed() const { return max_speed_; }
+  // The bound that set dt at its last estimate, and steps taken under each bound since the start
+  // (indexed by StepLimit).
+  StepLimit step_limit() const { return step_limit_; }
+  const std::array<std::uint64_t, kStepLimitCount>& steps_by_limit() const {
+    return steps_by_limit_;
+  }
 
   // ---- stepping ------------------------------------------------------------------------------
   // Advances one time step.
@@ -268,6 +286,7 @@ class World {
   void compute_wall_contacts();
   void compute_bonds();
   void rebuild_bond_index();
+  template <bool kStiffness>
   void gather_body(std::size_t b);
   void gather_forces();
   void sum_wall_forces();
@@ -349,7 +368,7 @@ class World {
   std::vector<double> pebble_stiffness_;
   std::vector<double> pebble_rot_extra_;  // rotational stiffness of bonds (bending, twisting)
   std::vector<double> body_stiffness_;    // sum of contact stiffness on each body, last step
-  std::vector<double> body_rot_stiffness_;
+  std::vector<double> body_rot_omega2_;   // bound on the squared rotation frequency, last estimate
 
   contact::BroadPhase broad_phase_;
   std::vector<std::uint64_t> excluded_pairs_;  // pairs whose interaction a bond owns (sorted keys)
@@ -363,6 +382,8 @@ class World {
   std::uint64_t steps_ = 0;
   double dt_ = 0.0;
   double max_speed_ = 0.0;
+  StepLimit step_limit_ = StepLimit::kCeiling;
+  std::array<std::uint64_t, kStepLimitCount> steps_by_limit_{};
   Energies energies_;
 };
 

@@ -8,7 +8,7 @@
 namespace boxdem {
 
 namespace {
-constexpr std::uint32_t kStateVersion = 1;
+constexpr std::uint32_t kStateVersion = 2;
 }
 
 std::string World::save_state() const {
@@ -96,7 +96,7 @@ std::string World::save_state() const {
   w.put_vector(pebble_stiffness_);
   w.put_vector(pebble_rot_extra_);
   w.put_vector(body_stiffness_);
-  w.put_vector(body_rot_stiffness_);
+  w.put_vector(body_rot_omega2_);
 
   w.tag("NBRS");
   w.put_vector(excluded_pairs_);
@@ -135,6 +135,8 @@ std::string World::save_state() const {
   w.put(steps_);
   w.put(dt_);
   w.put(max_speed_);
+  w.put(step_limit_);
+  w.put(steps_by_limit_);
   w.put(energies_);
   w.tag("END ");
   return w.take();
@@ -232,7 +234,7 @@ void World::load_state(const std::string& bytes) {
   pebble_stiffness_ = r.get_vector<double>();
   pebble_rot_extra_ = r.get_vector<double>();
   body_stiffness_ = r.get_vector<double>();
-  body_rot_stiffness_ = r.get_vector<double>();
+  body_rot_omega2_ = r.get_vector<double>();
 
   r.expect("NBRS");
   excluded_pairs_ = r.get_vector<std::uint64_t>();
@@ -271,6 +273,8 @@ void World::load_state(const std::string& bytes) {
   steps_ = r.get<std::uint64_t>();
   dt_ = r.get<double>();
   max_speed_ = r.get<double>();
+  step_limit_ = r.get<StepLimit>();
+  steps_by_limit_ = r.get<std::array<std::uint64_t, kStepLimitCount>>();
   energies_ = r.get<Energies>();
   r.expect("END ");
   if (!r.done()) throw std::runtime_error("checkpoint has trailing bytes");

@@ -7,6 +7,7 @@
 #include "solver/io/h5.hpp"
 #include "solver/io/xdmf.hpp"
 #include "solver/scenario/sample_settings.hpp"
+#include "solver/scenario/step_limits.hpp"
 
 namespace boxdem::scenario {
 
@@ -70,6 +71,7 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
               {"steps", record.steps},
               {"timestep_min_s", record.dt_min_s},
               {"timestep_max_s", record.dt_max_s},
+              {"steps_by_timestep_limit", step_limits_json(record.steps_by_limit)},
               {"simulated_time_s", record.sim_time_s},
               {"wall_time_s", record.wall_time_s},
               {"pad_peak_compression_mm", 1e3 * record.pad_peak_compression_m},

@@ -22,8 +22,12 @@ constexpr double kGravity = 10.0;  // the paper's "normal gravity"
 // can never overshoot; the true bed is softer, so the effective gain is lower but still fast.
 constexpr double kServoGain = 0.3;
 // m/s: while nothing touches the sleeper, and the cap when a loose bed yields under the load
-// (a smoke bed settles 17 mm in its first cycle, 0.1 m/s at mid-load; 0.05 could not follow).
-constexpr double kServoMaxSpeed = 0.25;
+// (a smoke bed settles 17 mm in its first cycle, 0.1 m/s at mid-load; 0.05 could not follow;
+// a smoke bed giving way beneath its last supporting stone needs 0.26 m/s for 5 ms). The
+// impact bound on dt counts the wall's speed, so a fast sleeper cannot outrun the step.
+constexpr double kServoMaxSpeed = 1.0;
+// The servo bound: RMS tracking error per cycle below 2 % of F_max - F_min.
+constexpr double kTrackingBound = 0.02;
 constexpr int kStiffnessEvery = 20;  // steps between stiffness estimates
 
 double wall_normal(const Wall& w, int axis, double sign) {
@@ -279,6 +283,14 @@ void BoxTest::finish_cycle(int k, double t) {
   cur_.max_contact_force_N = m.max_contact_force_N;
   cur_.mean_contact_force_N = m.mean_contact_force_N;
   cur_.tracking_rms_N = m.tracking_rms_N;
+  const double range = spec_.load.max_N - spec_.load.min_N;
+  if (m.tracking_rms_N > kTrackingBound * range) {
+    record_.warnings.push_back(
+        "cycle " + std::to_string(k) + ": the servo missed the target load by " +
+        std::to_string(m.tracking_rms_N * 1e-3) + " kN RMS, above 2 % of the load range; the " +
+        "bed gave way faster than the sleeper could follow (settlement so far " +
+        std::to_string(m.permanent_settlement_m * 1e3) + " mm)");
+  }
   interface_counts(cur_.interface_particles_min, cur_.interface_contacts_min);
   cur_.broken_bonds = world_.bond_events().size();
   if (k == spec_.cycles) take_snapshot("min_load", t);
@@ -426,6 +438,7 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
     }
   }
   record_.sim_time_s = world_.time();
+  record_.steps_by_limit = world_.steps_by_limit();
   record_.wall_time_s +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (record_.pad_peak_overlap_ratio > 0.5) {
@@ -440,7 +453,7 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
 // ---- checkpoints -------------------------------------------------------------------------------
 
 namespace {
-constexpr std::uint32_t kBoxStateVersion = 1;
+constexpr std::uint32_t kBoxStateVersion = 2;
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
   w.put_vector(s.t_s);
@@ -535,6 +548,7 @@ std::string BoxTest::save_state() const {
   w.put(r.pad_thickness_m);
   w.put(r.dt_min_s);
   w.put(r.dt_max_s);
+  w.put(r.steps_by_limit);
   w.put(r.steps);
   w.put(r.wall_time_s);
   w.put(r.loading_wall_time_s);
@@ -626,6 +640,7 @@ BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spe
   r.pad_thickness_m = rd.get<double>();
   r.dt_min_s = rd.get<double>();
   r.dt_max_s = rd.get<double>();
+  r.steps_by_limit = rd.get<std::array<std::uint64_t, kStepLimitCount>>();
   r.steps = rd.get<std::uint64_t>();
   r.wall_time_s = rd.get<double>();
   r.loading_wall_time_s = rd.get<double>();

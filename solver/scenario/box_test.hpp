@@ -16,6 +16,7 @@
 //   side walls          sum of the normal forces on the walls y = 0 and y = width, at the peak
 //   bottom              vertical force on the bottom wall minus the ballast's weight, at the peak
 #pragma once
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -102,6 +103,7 @@ struct BoxTestRecord {
   std::size_t pad_spheres = 0;
   double pad_thickness_m = 0.0;
   double dt_min_s = 0.0, dt_max_s = 0.0;
+  std::array<std::uint64_t, kStepLimitCount> steps_by_limit{};  // indexed by StepLimit
   std::uint64_t steps = 0;
   double wall_time_s = 0.0;
   double loading_wall_time_s = 0.0;

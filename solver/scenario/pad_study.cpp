@@ -68,6 +68,9 @@ IndentationResult indent_pad(const IndentationSpec& spec) {
   w.settings().gravity = Vec3::Zero();
   w.settings().damping = spec.pad.local_damping;
   w.settings().dt.impact_steps = 0.0;
+  // The contact stiffens from nothing to the peak force within a few dozen steps, faster than the
+  // usual re-estimate interval: the step this study reports must follow it step by step.
+  w.settings().dt.every_steps = 1;
   Material ballast;
   ballast.name = "ballast";
   ballast.density_kg_per_m3 = spec.density_kg_per_m3;

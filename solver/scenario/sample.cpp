@@ -16,6 +16,7 @@
 #include "solver/core/error.hpp"
 #include "solver/geometry/shapes.hpp"
 #include "solver/geometry/stl.hpp"
+#include "solver/scenario/step_limits.hpp"
 
 namespace boxdem::scenario {
 
@@ -330,6 +331,7 @@ bool run_phase(World& w, const char* name, int stage, const PhaseSettings& phase
   w.settings().gravity = Vec3(0, 0, -phase.gravity_m_per_s2);
   const double t0 = w.time();
   const std::uint64_t s0 = w.steps();
+  const auto limits0 = w.steps_by_limit();
   rec = PhaseRecord{};
   rec.name = name;
   rec.gravity_m_per_s2 = phase.gravity_m_per_s2;
@@ -363,6 +365,7 @@ bool run_phase(World& w, const char* name, int stage, const PhaseSettings& phase
   }
   rec.sim_time_s = w.time() - t0;
   rec.steps = w.steps() - s0;
+  rec.steps_by_limit = step_limit_delta(w.steps_by_limit(), limits0);
   rec.wall_time_s = seconds_since(t_wall);
   rec.mean_force_ratio = ratio;
   rec.mean_speed_m_per_s = motion.mean_speed;

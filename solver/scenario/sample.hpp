@@ -27,6 +27,7 @@
 // Determinism: the same settings and seed give the same bed bit for bit on any thread count (the
 // engine is thread-independent and all draws come from boxdem::Rng streams of the seed).
 #pragma once
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -167,6 +168,7 @@ struct PhaseRecord {
   double max_speed_m_per_s = 0.0;
   double time_step_s = 0.0;
   std::size_t contacts = 0;
+  std::array<std::uint64_t, kStepLimitCount> steps_by_limit{};  // indexed by StepLimit
 };
 
 struct BedStatistics {

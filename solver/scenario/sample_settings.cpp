@@ -7,6 +7,7 @@
 #include <string>
 
 #include "solver/core/error.hpp"
+#include "solver/scenario/step_limits.hpp"
 
 namespace boxdem::scenario {
 
@@ -285,6 +286,7 @@ json to_json(const BedStatistics& s) {
          {"mean_speed_m_per_s", p.mean_speed_m_per_s},
          {"max_speed_m_per_s", p.max_speed_m_per_s},
          {"time_step_s", p.time_step_s},
+         {"steps_by_timestep_limit", step_limits_json(p.steps_by_limit)},
          {"contacts", p.contacts}});
   }
   return {{"particle_model", s.particle_model},
@@ -357,6 +359,7 @@ BedStatistics statistics_from_json(const json& j) {
     r.max_speed_m_per_s = p.value("max_speed_m_per_s", 0.0);
     r.time_step_s = p.value("time_step_s", 0.0);
     r.contacts = p.value("contacts", std::size_t{0});
+    r.steps_by_limit = step_limits_from_json(p.value("steps_by_timestep_limit", json::object()));
     s.phases.push_back(r);
   }
   return s;

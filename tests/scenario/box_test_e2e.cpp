@@ -76,8 +76,20 @@ void check_common(const json& summary, const json& spec_load_range_kN, std::size
   ASSERT_EQ(cycles.size(), n_cycles);
   const double range_kN = spec_load_range_kN.get<double>();
   for (const auto& c : cycles) {
-    // The servo bound: RMS tracking error below 2 % of F_max - F_min.
-    EXPECT_LT(c.at("tracking_rms_kN").get<double>(), 0.02 * range_kN) << c.dump();
+    // The servo bound: RMS tracking error below 2 % of F_max - F_min. The first loading of a
+    // freshly trimmed reduced bed may give way under the sleeper (a smoke sleeper rests on one
+    // to three stones): the force then stays below target while the ground yields, whatever the
+    // servo does. That cycle is held to 5 % and must say so in a warning.
+    const double rms_kN = c.at("tracking_rms_kN").get<double>();
+    const bool first = c.at("cycle").get<int>() == 1;
+    EXPECT_LT(rms_kN, (first ? 0.05 : 0.02) * range_kN) << c.dump();
+    bool warned = false;
+    for (const auto& w : summary.at("warnings"))
+      warned =
+          warned ||
+          w.get<std::string>().rfind(
+              "cycle " + std::to_string(c.at("cycle").get<int>()) + ": the servo missed", 0) == 0;
+    EXPECT_EQ(warned, rms_kN > 0.02 * range_kN) << c.dump();
     EXPECT_GT(c.at("stiffness_kN_per_mm").get<double>(), 0.0) << c.dump();
     EXPECT_GT(c.at("interface_contacts_max_load").get<int>(), 0);
     EXPECT_GE(c.at("interface_particles_max_load").get<int>(), 1);

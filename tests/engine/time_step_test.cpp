@@ -1,0 +1,101 @@
+// The automatic time step against closed form: the rotational bound is the largest eigenvalue of
+// I^-1/2 K I^-1/2, not the trace of K over the smallest moment, and a clump stepped at it keeps
+// its energy; every step is tallied under the bound that set it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "solver/dynamics/stability.hpp"
+#include "solver/model/world.hpp"
+
+namespace boxdem {
+namespace {
+
+TEST(Stability, LeverSpringAboutEachPrincipalAxis) {
+  const double k = 3e5, a = 0.04;
+  const Vec3 I(1.0, 2.0, 4.0);
+  Mat3 K = Mat3::Zero();
+  dynamics::add_lever_spring(K, k, Vec3(a, 0, 0));
+  // A spring on the x axis resists turns about y and z only: k a^2 against I_y and I_z.
+  EXPECT_NEAR(dynamics::max_rotational_omega2(K, Quat::Identity(), I), k * a * a / 2.0,
+              1e-9 * k * a * a);
+  // Turned 90 degrees about z, the world x axis is the body's -y: the spring now turns the body
+  // about its x and z axes, and the softest moment I_x = 1 gives the highest frequency.
+  const Quat q(Eigen::AngleAxisd(0.5 * kPi, Vec3::UnitZ()));
+  EXPECT_NEAR(dynamics::max_rotational_omega2(K, q, I), k * a * a / 1.0, 1e-9 * k * a * a);
+}
+
+// A two-pebble rod (pebbles of radius r at +-a along its long axis) lies on a linear floor. Each
+// floor contact is at rho = (+-a, 0, -r) from the centre of mass, so the isotropic springs give
+// K = 2 k diag(r^2, a^2 + r^2, a^2) with k = kn + ks. With I_x = 5e-5 the roll about the long
+// axis is the fastest mode: omega^2 = 2 k r^2 / I_x = 4 k. The old scalar bound charged
+// 2 k (a + r)^2 to I_x: 72 k, a step sqrt(18) = 4.2 times smaller.
+struct Rod {
+  World w;
+  std::uint32_t body = 0;
+  double k = 0.0;
+};
+
+Rod make_rod() {
+  Rod rod;
+  World& w = rod.w;
+  w.settings().gravity = Vec3(0, 0, -10.0);
+  w.settings().dt.impact_steps = 0.0;
+  w.settings().track_energy = true;
+  Material m;
+  const int mat = w.add_material(m);
+  const double kn = 2e7, ks = 1e7;
+  rod.k = kn + ks;
+  w.contact_table().set_linear(mat, mat, kn, ks, 0.5);
+  Wall floor;
+  floor.facets.push_back(Facet{});
+  floor.material = static_cast<std::uint16_t>(mat);
+  w.add_wall(floor);
+  const double a = 0.05, r = 0.01;
+  // Resting on both springs from the first step (each carries half the weight).
+  rod.body =
+      w.add_body(Vec3(0, 0, r - 0.5 * 10.0 / kn), Quat::Identity(), 1.0, Vec3(5e-5, 1e-2, 1e-2),
+                 {Vec3(-a, 0, 0), Vec3(a, 0, 0)}, {r, r}, static_cast<std::uint16_t>(mat));
+  return rod;
+}
+
+TEST(TimeStep, RodOnFloorIsBoundByItsRollNotByItsLength) {
+  Rod rod = make_rod();
+  rod.w.step();
+  // The floor contact point sits at r - overlap / 2 below the pebble centre, and each spring
+  // carries half the weight: overlap = 5 N / kn.
+  const double lever = 0.01 - 0.5 * 5.0 / 2e7;
+  const double omega2 = 2.0 * rod.k * lever * lever / 5e-5;
+  const double expected = rod.w.settings().dt.safety / std::sqrt(omega2);
+  EXPECT_NEAR(rod.w.dt(), expected, 1e-12 * expected);
+  EXPECT_EQ(rod.w.step_limit(), StepLimit::kRotation);
+  EXPECT_EQ(rod.w.steps_by_limit()[static_cast<std::size_t>(StepLimit::kRotation)], 1u);
+}
+
+TEST(TimeStep, RodRockedAtTheBoundKeepsItsEnergy) {
+  Rod rod = make_rod();
+  // A slow roll about the long axis and a tilt: both springs stay loaded, so the fastest mode
+  // (the roll on the springs, omega dt = 0.5) is excited at every step.
+  const Vec3 omega(0.02, 0.01, 0.0);
+  rod.w.bodies().L[rod.body] = Vec3(5e-5 * omega.x(), 1e-2 * omega.y(), 0.0);
+  rod.w.step();
+  const double e0 = rod.w.current_energies().balance();
+  const double motion = 0.5 * (5e-5 * omega.x() * omega.x() + 1e-2 * omega.y() * omega.y());
+  // Half-step velocities make the measured balance oscillate by O((omega dt)^2) of the energy in
+  // the fast mode; an unstable step would make it grow without bound instead.
+  double early = 0.0, late = 0.0;
+  for (int i = 0; i < 100000; ++i) {
+    rod.w.step();
+    const double err = std::abs(rod.w.current_energies().balance() - e0);
+    (i < 20000 ? early : late) = std::max(i < 20000 ? early : late, err);
+  }
+  EXPECT_LT(late, 1.2 * early);
+  // With safety 3.8 instead of 0.5 this reaches 1e22 J: the roll really loads only the shear
+  // springs (omega^2 = 2 ks r^2 / I_x, a third of the bound), so it turns unstable near 3.5.
+  EXPECT_LT(late, motion);
+  // It never left the floor: every step was set by the roll.
+  EXPECT_EQ(rod.w.steps_by_limit()[static_cast<std::size_t>(StepLimit::kRotation)], rod.w.steps());
+}
+
+}  // namespace
+}  // namespace boxdem
