@@ -31,6 +31,13 @@ struct PairModel {
   laws::LinearParams linear;
 };
 
+// The normal tangent stiffness dF_n/d(overlap) of a contact of model m carrying normal force fn at
+// the given overlap (Hertz: 2 E* a = 1.5 fn / overlap).
+inline double normal_stiffness(const PairModel& m, double fn, double overlap) {
+  if (m.model == ContactModel::kHertz) return overlap > 0.0 ? 1.5 * fn / overlap : 0.0;
+  return m.linear.kn_N_per_m;
+}
+
 // Symmetric table over material ids.
 class ContactTable {
  public:

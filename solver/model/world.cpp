@@ -799,6 +799,17 @@ void World::compute_wall_contacts() {
   }
 }
 
+namespace {
+// A contact's spring kn n n^T + ks (1 - n n^T) is below max(kn, ks) 1 in the positive
+// semi-definite order, so that isotropic stiffness bounds its translational and rotational
+// frequencies without its normal. The stored stiffness is kn + ks; for Hertz-Mindlin at
+// nu = 0.25 that sum is 1.86 kn, which would cost the step a factor sqrt(1.86) = 1.36.
+double isotropic_stiffness(const PairModel& m, double k_total, double fn, double overlap) {
+  const double kn = normal_stiffness(m, fn, overlap);
+  return std::max(kn, k_total - kn);
+}
+}  // namespace
+
 template <bool kStiffness>
 void World::gather_body(std::size_t b) {
   // Contacts of each pebble in CSR order, then pebbles in body order: a fixed summation order,
@@ -818,8 +829,11 @@ void World::gather_body(std::size_t b) {
       fp += fk;
       tp += (pairs_.point[k] - xp).cross(fk);
       if constexpr (kStiffness) {
-        k_sum += pairs_.stiffness[k];
-        dynamics::add_lever_spring(k_rot, pairs_.stiffness[k], pairs_.point[k] - xb);
+        const double k_iso = isotropic_stiffness(
+            table_.get(pebbles_.material[pairs_.a[k]], pebbles_.material[pairs_.b[k]]),
+            pairs_.stiffness[k], pairs_.fn[k], pairs_.overlap[k]);
+        k_sum += k_iso;
+        dynamics::add_lever_spring(k_rot, k_iso, pairs_.point[k] - xb);
       }
     }
     for (auto k = pebble_wall_begin_[p]; k < pebble_wall_begin_[p + 1]; ++k) {
@@ -827,8 +841,11 @@ void World::gather_body(std::size_t b) {
       fp += wall_pairs_.force[k];
       tp += (wall_pairs_.point[k] - xp).cross(wall_pairs_.force[k]);
       if constexpr (kStiffness) {
-        k_sum += wall_pairs_.stiffness[k];
-        dynamics::add_lever_spring(k_rot, wall_pairs_.stiffness[k], wall_pairs_.point[k] - xb);
+        const double k_iso = isotropic_stiffness(
+            table_.get(pebbles_.material[p], walls_[wall_pairs_.wall[k]].material),
+            wall_pairs_.stiffness[k], wall_pairs_.fn[k], wall_pairs_.overlap[k]);
+        k_sum += k_iso;
+        dynamics::add_lever_spring(k_rot, k_iso, wall_pairs_.point[k] - xb);
       }
     }
     for (auto e = bond_entry_begin_[p]; e < bond_entry_begin_[p + 1]; ++e) {
@@ -1038,8 +1055,7 @@ void World::step() {
           table_.get(pebbles_.material[pairs_.a[k]], pebbles_.material[pairs_.b[k]]);
       const double ks = pairs_.stiffness[k];
       elastic += (m.model == ContactModel::kHertz ? 0.4 : 0.5) * pairs_.fn[k] * pairs_.overlap[k];
-      const double kn = m.model == ContactModel::kHertz ? 1.5 * pairs_.fn[k] / pairs_.overlap[k]
-                                                        : m.linear.kn_N_per_m;
+      const double kn = normal_stiffness(m, pairs_.fn[k], pairs_.overlap[k]);
       const double k_s = ks - kn;
       if (k_s > 0.0) elastic += 0.5 * pairs_.shear[k].squaredNorm() / k_s;
       slip += pairs_.slip[k];
@@ -1050,9 +1066,7 @@ void World::step() {
       const PairModel& m = table_.get(pebbles_.material[wall_pairs_.pebble[k]], w.material);
       elastic += (m.model == ContactModel::kHertz ? 0.4 : 0.5) * wall_pairs_.fn[k] *
                  wall_pairs_.overlap[k];
-      const double kn = m.model == ContactModel::kHertz
-                            ? 1.5 * wall_pairs_.fn[k] / wall_pairs_.overlap[k]
-                            : m.linear.kn_N_per_m;
+      const double kn = normal_stiffness(m, wall_pairs_.fn[k], wall_pairs_.overlap[k]);
       const double k_s = wall_pairs_.stiffness[k] - kn;
       if (k_s > 0.0) elastic += 0.5 * wall_pairs_.shear[k].squaredNorm() / k_s;
       slip += wall_pairs_.slip[k];

@@ -3,6 +3,7 @@
 // its energy; every step is tallied under the bound that set it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "solver/dynamics/stability.hpp"
@@ -27,9 +28,9 @@ TEST(Stability, LeverSpringAboutEachPrincipalAxis) {
 
 // A two-pebble rod (pebbles of radius r at +-a along its long axis) lies on a linear floor. Each
 // floor contact is at rho = (+-a, 0, -r) from the centre of mass, so the isotropic springs give
-// K = 2 k diag(r^2, a^2 + r^2, a^2) with k = kn + ks. With I_x = 5e-5 the roll about the long
-// axis is the fastest mode: omega^2 = 2 k r^2 / I_x = 4 k. The old scalar bound charged
-// 2 k (a + r)^2 to I_x: 72 k, a step sqrt(18) = 4.2 times smaller.
+// K = 2 k diag(r^2, a^2 + r^2, a^2) with k = max(kn, ks) = kn. With I_x = 5e-5 the roll about
+// the long axis is the fastest mode: omega^2 = 2 k r^2 / I_x = 4 k. The old scalar bound
+// charged 2 (kn + ks) (a + r)^2 to I_x: 108 kn, a step sqrt(27) = 5.2 times smaller.
 struct Rod {
   World w;
   std::uint32_t body = 0;
@@ -45,7 +46,7 @@ Rod make_rod() {
   Material m;
   const int mat = w.add_material(m);
   const double kn = 2e7, ks = 1e7;
-  rod.k = kn + ks;
+  rod.k = std::max(kn, ks);
   w.contact_table().set_linear(mat, mat, kn, ks, 0.5);
   Wall floor;
   floor.facets.push_back(Facet{});
@@ -91,7 +92,7 @@ TEST(TimeStep, RodRockedAtTheBoundKeepsItsEnergy) {
   }
   EXPECT_LT(late, 1.2 * early);
   // With safety 3.8 instead of 0.5 this reaches 1e22 J: the roll really loads only the shear
-  // springs (omega^2 = 2 ks r^2 / I_x, a third of the bound), so it turns unstable near 3.5.
+  // springs (omega^2 = 2 ks r^2 / I_x, half the bound), so it turns unstable near 2.8.
   EXPECT_LT(late, motion);
   // It never left the floor: every step was set by the roll.
   EXPECT_EQ(rod.w.steps_by_limit()[static_cast<std::size_t>(StepLimit::kRotation)], rod.w.steps());

@@ -90,7 +90,20 @@ void check_common(const json& summary, const json& spec_load_range_kN, std::size
           w.get<std::string>().rfind(
               "cycle " + std::to_string(c.at("cycle").get<int>()) + ": the servo missed", 0) == 0;
     EXPECT_EQ(warned, rms_kN > 0.02 * range_kN) << c.dump();
-    EXPECT_GT(c.at("stiffness_kN_per_mm").get<double>(), 0.0) << c.dump();
+    // A cycle in which the sleeper kept sinking while unloading has no stiffness (null, with a
+    // warning); the last cycle of a run must have one.
+    const bool last = c.at("cycle") == cycles.back().at("cycle");
+    if (c.at("stiffness_kN_per_mm").is_null() && !last) {
+      bool said = false;
+      for (const auto& w : summary.at("warnings"))
+        said = said ||
+               w.get<std::string>().rfind(
+                   "cycle " + std::to_string(c.at("cycle").get<int>()) + ": no trackbed stiffness",
+                   0) == 0;
+      EXPECT_TRUE(said) << c.dump();
+    } else {
+      EXPECT_GT(c.at("stiffness_kN_per_mm").get<double>(), 0.0) << c.dump();
+    }
     EXPECT_GT(c.at("interface_contacts_max_load").get<int>(), 0);
     EXPECT_GE(c.at("interface_particles_max_load").get<int>(), 1);
     EXPECT_GT(c.at("max_contact_force_N").get<double>(),
