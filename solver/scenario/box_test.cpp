@@ -20,7 +20,11 @@ constexpr double kGravity = 10.0;  // the paper's "normal gravity"
 // Servo: each step removes this fraction of the force error, judged against an upper bound of
 // the stiffness the sleeper sees (the sum of its contacts' and bonds' stiffnesses), so the loop
 // can never overshoot; the true bed is softer, so the effective gain is lower but still fast.
-constexpr double kServoGain = 0.3;
+// The fraction is set per unit of simulated time, not per step: at a fixed fraction per step a
+// larger dt would slow the servo down in time (0.3 per step at dt = 3e-6 s is a time constant of
+// 1e-5 s). It is capped well below 1 because the bound may be close to the true stiffness.
+constexpr double kServoTimeConstant = 1e-5;  // s
+constexpr double kServoMaxGain = 0.6;
 // m/s: while nothing touches the sleeper, and the cap when a loose bed yields under the load
 // (a smoke bed settles 17 mm in its first cycle, 0.1 m/s at mid-load; 0.05 could not follow;
 // a smoke bed giving way beneath its last supporting stone needs 0.26 m/s for 5 ms). The
@@ -154,7 +158,8 @@ void BoxTest::servo(double t_next) {
   const double error = target_force(t_next) - sleeper_force();  // > 0: push harder (move down)
   double v = kServoMaxSpeed;
   const double dt = std::max(world_.dt(), 1e-12);
-  if (servo_stiffness_ > 0.0) v = kServoGain * std::abs(error) / (servo_stiffness_ * dt);
+  const double gain = std::min(kServoMaxGain, dt / kServoTimeConstant);
+  if (servo_stiffness_ > 0.0) v = gain * std::abs(error) / (servo_stiffness_ * dt);
   v = std::min(v, kServoMaxSpeed);
   s.velocity = Vec3(0, 0, error > 0.0 ? -v : v);
 }
