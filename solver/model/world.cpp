@@ -1039,8 +1039,13 @@ void World::step() {
   // already knows its contacts. Shear increments above used the previous step's dt, which is the
   // interval over which those displacements happened. Between re-estimates the gather is fused
   // into the integration pass (same arithmetic, one pass over the bodies instead of two).
+  // A wall that speeds up between estimates (a servo whose sleeper lost its support) would hit
+  // stones at a speed the impact bound has not seen: past twice that speed, estimate now.
+  double wall_speed = 0.0;
+  for (const Wall& w : walls_) wall_speed = std::max(wall_speed, w.velocity.norm());
   const bool due = settings_.dt.every_steps <= 0 ||
-                   steps_ % static_cast<std::uint64_t>(settings_.dt.every_steps) == 0;
+                   steps_ % static_cast<std::uint64_t>(settings_.dt.every_steps) == 0 ||
+                   wall_speed > 2.0 * estimate_wall_speed_ + 1e-3;
   const bool gather_first = settings_.dt.automatic && (dt_ <= 0.0 || due);
   if (gather_first) gather_forces();
   if (gather_first || !settings_.dt.automatic) estimate_time_step();
@@ -1136,6 +1141,7 @@ void World::estimate_time_step() {
   // A wall driven into a resting pebble (a servo-driven sleeper) hits it at the wall's speed.
   double wall_speed = 0.0;
   for (const Wall& w : walls_) wall_speed = std::max(wall_speed, w.velocity.norm());
+  estimate_wall_speed_ = wall_speed;
   if (max_speed_ + wall_speed > 0.0 && nb > 0 && ts.impact_steps > 0.0) {
     const auto nm = static_cast<std::size_t>(table_.size());
     constexpr double kInf = std::numeric_limits<double>::infinity();

@@ -108,9 +108,13 @@ struct Energies {
 struct TimeStepSettings {
   bool automatic = true;
   double fixed_s = 1e-6;  // used when !automatic
-  double safety = 0.5;    // dt = safety * min_b sqrt(m_b / K_b)
-  double max_s = 1e-4;    // ceiling
-  int every_steps = 50;   // re-estimation interval
+  // dt = safety / omega_max over the bodies, with omega_max^2 the larger of the translational
+  // (K_b / m_b) and rotational (eigenvalue) bounds. The two are applied separately and a spring
+  // shared by two bodies couples them, so the true frequency may reach 2 omega_max: safety <= 1
+  // keeps omega dt <= 2, central differences' limit (the spec schema enforces it).
+  double safety = 0.5;
+  double max_s = 1e-4;   // ceiling
+  int every_steps = 50;  // re-estimation interval
   // Impacts: dt <= t_hertz(v_max) / impact_steps, with t_hertz the Hertz contact duration of the
   // lightest body hitting at the largest current speed (10 steps per collision keeps central
   // differences well inside their stability limit; raise it for collision-accurate studies).
@@ -122,7 +126,7 @@ enum class StepLimit : std::uint8_t {
   kFixed,        // settings().dt.automatic is off
   kCeiling,      // settings().dt.max_s
   kTranslation,  // a body's mass against its summed contact and bond stiffness
-  kRotation,     // a body's smallest principal inertia against its rotational stiffness
+  kRotation,     // a body's inertia against its rotational stiffness (largest eigenvalue)
   kImpact,       // the Hertz or linear collision duration at the largest current speed
 };
 inline constexpr std::size_t kStepLimitCount = 5;
@@ -367,7 +371,7 @@ class World {
   std::vector<Vec3> pebble_force_, pebble_torque_;
   std::vector<double> pebble_stiffness_;
   std::vector<double> pebble_rot_extra_;  // rotational stiffness of bonds (bending, twisting)
-  std::vector<double> body_stiffness_;    // sum of contact stiffness on each body, last step
+  std::vector<double> body_stiffness_;    // summed isotropic spring bound per body, last estimate
   std::vector<double> body_rot_omega2_;   // bound on the squared rotation frequency, last estimate
 
   contact::BroadPhase broad_phase_;
@@ -383,6 +387,7 @@ class World {
   double dt_ = 0.0;
   double max_speed_ = 0.0;
   StepLimit step_limit_ = StepLimit::kCeiling;
+  double estimate_wall_speed_ = 0.0;  // fastest wall at the last estimate
   std::array<std::uint64_t, kStepLimitCount> steps_by_limit_{};
   Energies energies_;
 };

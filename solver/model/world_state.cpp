@@ -137,6 +137,7 @@ std::string World::save_state() const {
   w.put(max_speed_);
   w.put(step_limit_);
   w.put(steps_by_limit_);
+  w.put(estimate_wall_speed_);
   w.put(energies_);
   w.tag("END ");
   return w.take();
@@ -274,7 +275,11 @@ void World::load_state(const std::string& bytes) {
   dt_ = r.get<double>();
   max_speed_ = r.get<double>();
   step_limit_ = r.get<StepLimit>();
+  static_assert(static_cast<std::size_t>(StepLimit::kImpact) + 1 == kStepLimitCount);
+  if (static_cast<std::size_t>(step_limit_) >= kStepLimitCount)
+    throw std::runtime_error("checkpoint has an unknown time-step limit");
   steps_by_limit_ = r.get<std::array<std::uint64_t, kStepLimitCount>>();
+  estimate_wall_speed_ = r.get<double>();
   energies_ = r.get<Energies>();
   r.expect("END ");
   if (!r.done()) throw std::runtime_error("checkpoint has trailing bytes");

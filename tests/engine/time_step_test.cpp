@@ -24,22 +24,32 @@ TEST(Stability, LeverSpringAboutEachPrincipalAxis) {
   // about its x and z axes, and the softest moment I_x = 1 gives the highest frequency.
   const Quat q(Eigen::AngleAxisd(0.5 * kPi, Vec3::UnitZ()));
   EXPECT_NEAR(dynamics::max_rotational_omega2(K, q, I), k * a * a / 1.0, 1e-9 * k * a * a);
+  // A third of a turn about (1,1,1) maps body x -> world y, y -> z, z -> x. A spring on the
+  // world y axis is then on the body x axis, turning it about y and z: k a^2 / I_y. The same
+  // turn with the frame transposed would put it on body z and give k a^2 / I_x.
+  Mat3 Ky = Mat3::Zero();
+  dynamics::add_lever_spring(Ky, k, Vec3(0, a, 0));
+  const Quat q3(Eigen::AngleAxisd(2.0 * kPi / 3.0, Vec3(1, 1, 1).normalized()));
+  ASSERT_NEAR((q3 * Vec3::UnitX() - Vec3::UnitY()).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(dynamics::max_rotational_omega2(Ky, q3, I), k * a * a / 2.0, 1e-9 * k * a * a);
 }
 
 // A two-pebble rod (pebbles of radius r at +-a along its long axis) lies on a linear floor. Each
 // floor contact is at rho = (+-a, 0, -r) from the centre of mass, so the isotropic springs give
 // K = 2 k diag(r^2, a^2 + r^2, a^2) with k = max(kn, ks) = kn. With I_x = 5e-5 the roll about
 // the long axis is the fastest mode: omega^2 = 2 k r^2 / I_x = 4 k. The old scalar bound
-// charged 2 (kn + ks) (a + r)^2 to I_x: 108 kn, a step sqrt(27) = 5.2 times smaller.
+// charged 2 (kn + ks) (a + r)^2 to I_x: 216 kn, a step sqrt(54) = 7.3 times smaller.
 struct Rod {
   World w;
   std::uint32_t body = 0;
   double k = 0.0;
 };
 
-Rod make_rod() {
+Rod make_rod(double safety = 0.5) {
   Rod rod;
   World& w = rod.w;
+  w.settings().dt.safety = safety;
+  w.settings().dt.max_s = 1.0;
   w.settings().gravity = Vec3(0, 0, -10.0);
   w.settings().dt.impact_steps = 0.0;
   w.settings().track_energy = true;
@@ -73,29 +83,46 @@ TEST(TimeStep, RodOnFloorIsBoundByItsRollNotByItsLength) {
   EXPECT_EQ(rod.w.steps_by_limit()[static_cast<std::size_t>(StepLimit::kRotation)], 1u);
 }
 
-TEST(TimeStep, RodRockedAtTheBoundKeepsItsEnergy) {
-  Rod rod = make_rod();
-  // A slow roll about the long axis and a tilt: both springs stay loaded, so the fastest mode
-  // (the roll on the springs, omega dt = 0.5) is excited at every step.
+// A slow roll about the long axis and a tilt: both springs stay loaded, so the fastest mode (the
+// roll on the springs) is excited at every step. Returns the largest error of the energy
+// balance over the first 20k and the last 80k of 100k steps, and the motion's energy.
+struct Rocking {
+  double early = 0.0, late = 0.0, motion = 0.0;
+  std::uint64_t rotation_steps = 0, steps = 0;
+};
+
+Rocking rock(double safety) {
+  Rod rod = make_rod(safety);
   const Vec3 omega(0.02, 0.01, 0.0);
   rod.w.bodies().L[rod.body] = Vec3(5e-5 * omega.x(), 1e-2 * omega.y(), 0.0);
   rod.w.step();
   const double e0 = rod.w.current_energies().balance();
-  const double motion = 0.5 * (5e-5 * omega.x() * omega.x() + 1e-2 * omega.y() * omega.y());
-  // Half-step velocities make the measured balance oscillate by O((omega dt)^2) of the energy in
-  // the fast mode; an unstable step would make it grow without bound instead.
-  double early = 0.0, late = 0.0;
+  Rocking out;
+  out.motion = 0.5 * (5e-5 * omega.x() * omega.x() + 1e-2 * omega.y() * omega.y());
   for (int i = 0; i < 100000; ++i) {
     rod.w.step();
     const double err = std::abs(rod.w.current_energies().balance() - e0);
-    (i < 20000 ? early : late) = std::max(i < 20000 ? early : late, err);
+    double& worst = i < 20000 ? out.early : out.late;
+    worst = std::max(worst, err);
   }
-  EXPECT_LT(late, 1.2 * early);
-  // With safety 3.8 instead of 0.5 this reaches 1e22 J: the roll really loads only the shear
-  // springs (omega^2 = 2 ks r^2 / I_x, half the bound), so it turns unstable near 2.8.
-  EXPECT_LT(late, motion);
+  out.rotation_steps = rod.w.steps_by_limit()[static_cast<std::size_t>(StepLimit::kRotation)];
+  out.steps = rod.w.steps();
+  return out;
+}
+
+TEST(TimeStep, RodRockedAtTheBoundKeepsItsEnergy) {
+  // Half-step velocities make the measured balance oscillate by O((omega dt)^2) of the energy in
+  // the fast mode; an unstable step makes it grow without bound instead.
+  const Rocking ok = rock(0.5);
+  EXPECT_LT(ok.late, 1.2 * ok.early);
+  EXPECT_LT(ok.late, ok.motion);
   // It never left the floor: every step was set by the roll.
-  EXPECT_EQ(rod.w.steps_by_limit()[static_cast<std::size_t>(StepLimit::kRotation)], rod.w.steps());
+  EXPECT_EQ(ok.rotation_steps, ok.steps);
+  // The check can see instability: the true roll frequency, with its coupling to translation,
+  // is sqrt(3/4) of the bound (2 ks (1/m + r^2/I_x) against 2 kn r^2/I_x), so safety 3 puts
+  // omega dt at 2.6, past central differences' limit of 2.
+  const Rocking bad = rock(3.0);
+  EXPECT_GT(bad.late, 1e3 * bad.motion);
 }
 
 }  // namespace
