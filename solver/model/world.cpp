@@ -1041,8 +1041,7 @@ void World::step() {
   // into the integration pass (same arithmetic, one pass over the bodies instead of two).
   // A wall that speeds up between estimates (a servo whose sleeper lost its support) would hit
   // stones at a speed the impact bound has not seen: past twice that speed, estimate now.
-  double wall_speed = 0.0;
-  for (const Wall& w : walls_) wall_speed = std::max(wall_speed, w.velocity.norm());
+  const double wall_speed = max_wall_speed();
   const bool due = settings_.dt.every_steps <= 0 ||
                    steps_ % static_cast<std::uint64_t>(settings_.dt.every_steps) == 0 ||
                    wall_speed > 2.0 * estimate_wall_speed_ + 1e-3;
@@ -1092,6 +1091,12 @@ void World::step() {
   ++steps_by_limit_[static_cast<std::size_t>(step_limit_)];
 }
 
+double World::max_wall_speed() const {
+  double v = 0.0;
+  for (const Wall& w : walls_) v = std::max(v, w.velocity.norm());
+  return v;
+}
+
 const char* step_limit_name(StepLimit limit) {
   switch (limit) {
     case StepLimit::kFixed:
@@ -1139,8 +1144,7 @@ void World::estimate_time_step() {
   // the smallest pebble of each material. Pairing the lightest body with the stiffest pair of the
   // whole table gave pad spheres (26 mg, only soft springs) the step of a 28 GPa impact.
   // A wall driven into a resting pebble (a servo-driven sleeper) hits it at the wall's speed.
-  double wall_speed = 0.0;
-  for (const Wall& w : walls_) wall_speed = std::max(wall_speed, w.velocity.norm());
+  const double wall_speed = max_wall_speed();
   estimate_wall_speed_ = wall_speed;
   if (max_speed_ + wall_speed > 0.0 && nb > 0 && ts.impact_steps > 0.0) {
     const auto nm = static_cast<std::size_t>(table_.size());

@@ -292,6 +292,7 @@ class World {
   void rebuild_bond_index();
   template <bool kStiffness>
   void gather_body(std::size_t b);
+  double max_wall_speed() const;
   void gather_forces();
   void sum_wall_forces();
   // Central-difference update of every body; with `gather`, each body first gathers its forces
