@@ -17,3 +17,11 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/version.cpp PROPERT
   COMPILE_DEFINITIONS "BOXDEM_VERSION=\"${PROJECT_VERSION}\""
   INCLUDE_DIRECTORIES ${CMAKE_BINARY_DIR}/generated
   OBJECT_DEPENDS ${BOXDEM_GIT_VERSION_HEADER})
+# The bond loop of world.cpp is one large function once the bond laws are inlined into it, and
+# GCC's default growth limits then leave the laws' small Eigen expressions as calls, with their
+# operands through the stack: raising them cut the pad's step by 18 % (bench_pad, in-cache pad,
+# same results to the bit). Compile time of world.cpp barely changes.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(model/world.cpp PROPERTIES COMPILE_OPTIONS
+    "--param=large-function-growth=1000;--param=inline-unit-growth=200")
+endif()

@@ -147,8 +147,8 @@ struct ContactBondResult {
   double normal_force_N = 0.0;       // compression positive, negative = tension held by the bond
   double slip_energy_J = 0.0;        // Coulomb slip, once unbonded
   bool sliding = false;
-  // The loads the bond was checked against in this step (tension positive; |F_s|); on a break,
-  // the loads that broke it. Zero once unbonded.
+  // The loads the bond was checked against in this step (tension positive; |F_s|, zero when the
+  // shear strength is kUnbreakable); on a break, the loads that broke it. Zero once unbonded.
   double tensile_force_N = 0.0;
   double shear_force_N = 0.0;
   BondFailure failure = BondFailure::kNone;
@@ -176,9 +176,10 @@ inline double contact_bond_strain_energy(const ContactBondParams& p, const Conta
 
 // The step given the step's relative motion and the carry of the stored plane, built from
 // s.normal (or n when unset) to n with m.twirl_rad (see linear_compression_only_step).
-inline ContactBondResult contact_bond_step(const ContactBondParams& p, const ContactBondState& s,
-                                           const Vec3& n, double overlap_m, const RelativeMotion& m,
-                                           const PlaneCarry& carry) {
+BOXDEM_ALWAYS_INLINE ContactBondResult contact_bond_step(const ContactBondParams& p,
+                                                         const ContactBondState& s, const Vec3& n,
+                                                         double overlap_m, const RelativeMotion& m,
+                                                         const PlaneCarry& carry) {
   ContactBondResult r;
   if (!s.bonded) {
     const LinearContactResult u = linear_compression_only_step(
@@ -197,7 +198,8 @@ inline ContactBondResult contact_bond_step(const ContactBondParams& p, const Con
   const double fn =
       p.linear.kn_N_per_m * std::max(overlap_m, 0.0) + p.kn_N_per_m * std::min(overlap_m, 0.0);
   r.tensile_force_N = -fn;
-  r.shear_force_N = fs.norm();
+  // An unbreakable shear strength (a pad's) needs no |F_s|: a square root per bond and step.
+  r.shear_force_N = p.shear_strength_N < kUnbreakable ? fs.norm() : 0.0;
   r.state.normal = n;
   r.state.fs_N = fs;
   r.failure = r.tensile_force_N > p.tensile_strength_N ? BondFailure::kTension

@@ -31,7 +31,7 @@ struct RelativeMotion {
   double twirl_rad = 0.0;            // mean spin of the pair about n: turns the plane's axes
 };
 
-inline RelativeMotion relative_motion(const ContactKinematics& k, double dt_s) {
+BOXDEM_ALWAYS_INLINE RelativeMotion relative_motion(const ContactKinematics& k, double dt_s) {
   const Vec3& n = k.normal;
   RelativeMotion m;
   const Vec3 du = k.rel_velocity_m_s * dt_s;
@@ -77,7 +77,7 @@ class PlaneCarry {
     twirl_cos_ = (1.0 - t * t) * inv;
     twirl_sin_ = 2.0 * t * inv;
   }
-  Vec3 operator()(const Vec3& v) const {
+  BOXDEM_ALWAYS_INLINE Vec3 operator()(const Vec3& v) const {
     Vec3 tilted = tilt_ ? Vec3(c_ * v + k_.cross(v) + k_ * (k_.dot(v) * inv_one_plus_c_)) : v;
     tilted -= n_new_ * n_new_.dot(tilted);
     return twirl_cos_ * tilted + twirl_sin_ * n_new_.cross(tilted);
@@ -91,8 +91,8 @@ class PlaneCarry {
 
 // The carry of a law's stored plane: a history whose normal was never set (zero) is taken as made
 // across the current normal.
-inline PlaneCarry carry_from_stored(const Vec3& stored_normal, const Vec3& n_new,
-                                    double twirl_rad) {
+BOXDEM_ALWAYS_INLINE PlaneCarry carry_from_stored(const Vec3& stored_normal, const Vec3& n_new,
+                                                  double twirl_rad) {
   return PlaneCarry(stored_normal.squaredNorm() > 0.0 ? stored_normal : n_new, n_new, twirl_rad);
 }
 

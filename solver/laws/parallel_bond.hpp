@@ -94,7 +94,8 @@ struct ParallelBondResult {
   Vec3 force_on_a_N = Vec3::Zero();    // b gets the opposite; acts at the contact point
   Vec3 moment_on_a_Nm = Vec3::Zero();  // b gets the opposite
   // Largest rim stresses after this step's update (tension positive); on a break, the stresses
-  // that broke the bond. Zero for a bond that was already broken.
+  // that broke the bond. Zero for a bond that was already broken, and for one whose strengths
+  // are both kUnbreakable (never evaluated).
   double sigma_Pa = 0.0;
   double tau_Pa = 0.0;
   BondFailure failure = BondFailure::kNone;
@@ -122,10 +123,11 @@ inline double parallel_bond_strain_energy(const ParallelBondParams& p,
 // The step given the step's relative motion and the carry of the stored plane, built from
 // s.normal (or n when unset) to n with m.twirl_rad: a pair that also has a contact bond shares
 // both with it.
-inline ParallelBondResult parallel_bond_step(const ParallelBondParams& p,
-                                             const ParallelBondSection& sec,
-                                             const ParallelBondState& s, const Vec3& n,
-                                             const RelativeMotion& m, const PlaneCarry& carry) {
+BOXDEM_ALWAYS_INLINE ParallelBondResult parallel_bond_step(const ParallelBondParams& p,
+                                                           const ParallelBondSection& sec,
+                                                           const ParallelBondState& s,
+                                                           const Vec3& n, const RelativeMotion& m,
+                                                           const PlaneCarry& carry) {
   ParallelBondResult r;
   if (s.broken) {
     r.state = s;
@@ -143,15 +145,18 @@ inline ParallelBondResult parallel_bond_step(const ParallelBondParams& p,
   out.mt_Nm = s.mt_Nm - r.ktwist_Nm_per_rad * m.dtheta_t_rad;
   out.mb_Nm = carry(s.mb_Nm) - r.kbend_Nm_per_rad * m.dtheta_b_rad;
 
-  r.sigma_Pa = out.fn_N * sec.inv_area_per_m2 +
-               p.moment_contribution * out.mb_Nm.norm() * sec.bending_stress_per_Nm;
-  r.tau_Pa = out.fs_N.norm() * sec.inv_area_per_m2 +
-             p.moment_contribution * std::abs(out.mt_Nm) * sec.twisting_stress_per_Nm;
-
-  if (r.sigma_Pa > p.tensile_strength_Pa) {
-    r.failure = BondFailure::kTension;
-  } else if (r.tau_Pa > p.shear_strength_Pa) {
-    r.failure = BondFailure::kShear;
+  // An unbreakable bond (a pad's) skips its rim stresses: two square roots in a kernel that runs
+  // for every bond of every step.
+  if (p.tensile_strength_Pa < kUnbreakable || p.shear_strength_Pa < kUnbreakable) {
+    r.sigma_Pa = out.fn_N * sec.inv_area_per_m2 +
+                 p.moment_contribution * out.mb_Nm.norm() * sec.bending_stress_per_Nm;
+    r.tau_Pa = out.fs_N.norm() * sec.inv_area_per_m2 +
+               p.moment_contribution * std::abs(out.mt_Nm) * sec.twisting_stress_per_Nm;
+    if (r.sigma_Pa > p.tensile_strength_Pa) {
+      r.failure = BondFailure::kTension;
+    } else if (r.tau_Pa > p.shear_strength_Pa) {
+      r.failure = BondFailure::kShear;
+    }
   }
   if (r.failure != BondFailure::kNone) {
     r.break_energy_J = parallel_bond_strain_energy(p, sec, out);

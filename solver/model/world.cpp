@@ -282,7 +282,7 @@ void World::rebuild_bond_index() {
   bond_index_dirty_ = false;
 }
 
-void World::compute_bonds() {
+void World::compute_bonds(bool with_stiffness) {
   const auto n = static_cast<std::int64_t>(bonds_.size());
   if (n == 0) return;
   const double dt = dt_;
@@ -329,7 +329,7 @@ void World::compute_bonds() {
       const std::uint32_t bb = pebbles_.body[pb];
       const Vec3 d = pebbles_.x[pb] - xa;
       const double dist = d.norm();
-      nrm = d / dist;
+      nrm = d * (1.0 / dist);  // one division, not three
       overlap = ra + pebbles_.radius[pb] - dist;
       c = xa + nrm * (ra - 0.5 * overlap);
       vb = bodies_.v[bb] + bodies_.omega[bb].cross(c - bodies_.x[bb]);
@@ -366,6 +366,7 @@ void World::compute_bonds() {
         e.tensile_force_N = r.tensile_force_N;
         e.shear_force_N = r.shear_force_N;
         e.sigma_Pa = r.break_energy_J;  // carried to the sequential pass, then reset
+        e.position = c;
       }
     }
     if (pb_on) {
@@ -389,14 +390,19 @@ void World::compute_bonds() {
         e.sigma_Pa = r.sigma_Pa;
         e.tau_Pa = r.tau_Pa;
         e.tensile_force_N = r.break_energy_J;  // carried to the sequential pass, then reset
+        e.position = c;
       }
     }
     bonds_.force[i] = f;
-    bonds_.point[i] = c;
     bonds_.torque_a[i] = (c - xa).cross(f) + m;
     bonds_.torque_b[i] = (c - xb_centre).cross(-f) - m;
-    bonds_.stiffness[i] = k_lin;
-    bonds_.rot_stiffness[i] = k_rot;
+    // Five of the bond's thirteen output words serve only the time-step estimate (and the wall
+    // sums, for wall bonds): written when they are read.
+    if (with_stiffness || bonds_.to_wall[i]) bonds_.point[i] = c;
+    if (with_stiffness) {
+      bonds_.stiffness[i] = k_lin;
+      bonds_.rot_stiffness[i] = k_rot;
+    }
     if (track) bonds_.energy[i] = energy;
   }
 
@@ -421,7 +427,6 @@ void World::compute_bonds() {
       ev.a = bonds_.a[i];
       ev.b = bonds_.b[i];
       ev.wall = bonds_.to_wall[i] != 0;
-      ev.position = bonds_.point[i];
       bond_events_.push_back(ev);
     }
   }
@@ -1034,9 +1039,8 @@ void World::step() {
     compute_pebble_contacts();
     compute_wall_contacts();
   }
-  compute_bonds();
-  // The step is chosen from the stiffnesses just computed, so the first step of a packed start
-  // already knows its contacts. Shear increments above used the previous step's dt, which is the
+  // The step is chosen from the stiffnesses computed in this step, so the first step of a packed
+  // start already knows its contacts. Shear increments used the previous step's dt, which is the
   // interval over which those displacements happened. Between re-estimates the gather is fused
   // into the integration pass (same arithmetic, one pass over the bodies instead of two).
   // A wall that speeds up between estimates (a servo whose sleeper lost its support) would hit
@@ -1046,6 +1050,7 @@ void World::step() {
                    steps_ % static_cast<std::uint64_t>(settings_.dt.every_steps) == 0 ||
                    wall_speed > 2.0 * estimate_wall_speed_ + 1e-3;
   const bool gather_first = settings_.dt.automatic && (dt_ <= 0.0 || due);
+  compute_bonds(gather_first);
   if (gather_first) gather_forces();
   if (gather_first || !settings_.dt.automatic) estimate_time_step();
   sum_wall_forces();

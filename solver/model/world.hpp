@@ -288,7 +288,9 @@ class World {
   // Orphaned work-sharing loops: called inside one parallel region (or serially).
   void compute_pebble_contacts();
   void compute_wall_contacts();
-  void compute_bonds();
+  // with_stiffness: also store each bond's stiffnesses and contact point for the time-step
+  // estimate's gather (gather_body<true>); other steps need the point of wall bonds only.
+  void compute_bonds(bool with_stiffness);
   void rebuild_bond_index();
   template <bool kStiffness>
   void gather_body(std::size_t b);

@@ -365,7 +365,13 @@ TEST_F(ParallelBondStrength, UnbreakableNeverBreaks) {
   const BreakRun run =
       load_until_break(p, sec, make_parallel_bond(n), n, 1e-3 * (n + t1), 1e-1 * (n + t2), 1000);
   EXPECT_EQ(run.step, -1);
-  EXPECT_GT(run.before.sigma_Pa, 10 * kSigmaC);
+  // The load went far past the finite strength; the kernel does not evaluate the stresses of a
+  // bond that cannot break, so they are worked out here from the bond's state.
+  const ParallelBondState& s = run.before.state;
+  const double sigma = s.fn_N * sec.inv_area_per_m2 + s.mb_Nm.norm() * sec.bending_stress_per_Nm;
+  EXPECT_GT(sigma, 10 * kSigmaC);
+  EXPECT_EQ(run.before.sigma_Pa, 0.0);
+  EXPECT_EQ(run.before.tau_Pa, 0.0);
 }
 
 TEST(ParallelBondWall, UsesThePebbleRadius) {
