@@ -86,7 +86,7 @@ double Grading::mean_size_cubed_m3() const {
 }
 
 Grading railway_ballast_grading() {
-  return Grading({{22.4e-3, 0.0}, {31.5e-3, 5.0}, {40e-3, 45.0}, {50e-3, 85.0}, {63e-3, 100.0}});
+  return Grading({{22.4e-3, 0.0}, {31.5e-3, 11.0}, {40e-3, 51.0}, {50e-3, 90.0}, {63e-3, 100.0}});
 }
 
 double mean_volume_factor(std::span<const ClumpTemplate> templates) {

@@ -47,10 +47,12 @@ class Grading {
 // The default grading: EN 13450 railway ballast 31.5/50 mm, grading category A, whose bands are
 // (percent passing) 63 mm: 100; 50 mm: 70-99; 40 mm: 30-65; 31.5 mm: 1-25; 22.4 mm: 0-3; and at
 // least 50 % between 31.5 and 50 mm (31.5/50 mm is also the size Network Rail specifies for track
-// ballast). Within the bands we take the curve 22.4: 0, 31.5: 5, 40: 45, 50: 85, 63: 100 (d50 about
-// 41 mm), a little coarser than the bands' middle at the fine end: with the library's stones
-// (volume about 0.55 of the sieve size cubed) it fills the paper's box with about 1580 clumps at
-// porosity 0.40, the paper's clump count (see the grading test).
+// ballast). Within the bands we take the curve 22.4: 0, 31.5: 11, 40: 51, 50: 90, 63: 100 (d50
+// 39.8 mm), near the bands' middle: with the library's stones (volume about 0.55 of the sieve size
+// cubed) it fills the paper's box with about 1580 clumps after the trim (see the grading test).
+// Paper-scale beds of seed 1 kept 1,294, 1,476, 1,658 and 1,710 clumps with gradings whose mean
+// stone was 1.17, 1.02, 0.98 and 0.96 times this one's (the first the earlier default, 31.5: 5,
+// 40: 45, 50: 85): the count moves more than the stone volume, so it has a seed-to-seed spread.
 Grading railway_ballast_grading();
 
 // Mean of volume / sieve_size^3 over the templates a sample draws from evenly.

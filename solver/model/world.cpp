@@ -289,11 +289,13 @@ void World::compute_bonds(bool with_stiffness) {
   const double t_now = time_;
   // Strain energies only for the energy books (several divisions a bond, needed nowhere else).
   const bool track = settings_.track_energy;
+  // The bond loop's chunks are dynamic: wall bonds (the pad's top layer, listed last) cost less
+  // than pebble pairs, so a static split left one thread waiting; a bond writes only its slots.
   // One byte a bond says which parts failed this step (bit 0 contact bond, bit 1 parallel bond);
   // the event slots are written only on a failure. Resetting a mode byte inside two ~100-byte
   // slots of every bond, and scanning them again, touched two more cache lines a bond a step.
   if (bonds_.failed.size() != bonds_.size()) bonds_.failed.assign(bonds_.size(), 0);
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+#pragma omp parallel for schedule(dynamic, 1024) if (n > kParallelMin)
   for (std::int64_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     bonds_.failed[i] = 0;
@@ -560,8 +562,12 @@ bool World::refresh_positions_and_check() {
   // One pass over the bodies places their pebbles and measures how far each moved since the
   // last rebuild, instead of a second parallel loop (and its barrier) for the displacement check.
   double max2 = 0.0;
-#pragma omp parallel for schedule(static) \
-    reduction(max                         \
+  // Dynamic chunks: bodies range from 41-pebble clumps to single pad spheres, and the ballast
+  // comes first, so equal halves of the body list are far from equal work (a pad-bearing box test
+  // left the second thread waiting for a tenth of the step). Each body's result is its own, so
+  // the schedule does not change a bit.
+#pragma omp parallel for schedule(dynamic, 128) \
+    reduction(max                               \
               : max2) if (static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
   for (std::int64_t bi = 0; bi < nb; ++bi) {
     const auto b = static_cast<std::size_t>(bi);
@@ -888,8 +894,9 @@ void World::gather_forces() {
   const auto nb = static_cast<std::int64_t>(bodies_.size());
   body_stiffness_.resize(bodies_.size());
   body_rot_omega2_.resize(bodies_.size());
-#pragma omp parallel for schedule(static) if (static_cast <std::int64_t>(pebbles_.size()) > \
-                                              kParallelMin)
+  // Dynamic chunks: see refresh_positions_and_check.
+#pragma omp parallel for schedule( \
+    dynamic, 128) if (static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
   for (std::int64_t bb = 0; bb < nb; ++bb) gather_body<true>(static_cast<std::size_t>(bb));
 }
 
@@ -934,8 +941,10 @@ void World::integrate(bool gather) {
   std::vector<double> blk_damp(track ? nblocks : 0, 0.0), blk_kin(track ? nblocks : 0, 0.0),
       blk_pot(track ? nblocks : 0, 0.0);
   double vmax2 = 0.0;
-#pragma omp parallel for schedule(static) reduction( \
-    max                                              \
+  // Dynamic over blocks for the reason given in refresh_positions_and_check; the energy sums are
+  // per block and added in block order, so they do not depend on the schedule either.
+#pragma omp parallel for schedule(dynamic, 1) reduction( \
+    max                                                  \
     : vmax2) if (nblocks > 1 && static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
   for (std::int64_t blk = 0; blk < static_cast<std::int64_t>(nblocks); ++blk) {
     double e_damp = 0.0, e_kin = 0.0, e_pot = 0.0;

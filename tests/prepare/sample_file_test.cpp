@@ -89,12 +89,20 @@ TEST(SampleFile, RoundTripsIntoAFreshWorldExactly) {
   w.settings().damping = loaded.local_damping;
   const std::vector<Vec3> x0 = w.bodies().x;
   w.run_steps(2000);
-  double moved = 0.0;
-  for (std::size_t b = 0; b < x0.size(); ++b)
-    moved = std::max(moved, (w.bodies().x[b] - x0[b]).norm());
-  std::printf("largest displacement over %.4f s after loading: %.3g m; mean force ratio %.3g\n",
-              w.time(), moved, w.mean_force_ratio(kBallastGroup));
-  EXPECT_LT(moved, 1e-3);
+  double moved = 0.0, mean_moved = 0.0;
+  for (std::size_t b = 0; b < x0.size(); ++b) {
+    const double d = (w.bodies().x[b] - x0[b]).norm();
+    moved = std::max(moved, d);
+    mean_moved += d / static_cast<double>(x0.size());
+  }
+  std::printf(
+      "displacement over %.4f s after loading: largest %.3g m, mean %.3g m; mean force ratio "
+      "%.3g\n",
+      w.time(), moved, mean_moved, w.mean_force_ratio(kBallastGroup));
+  // A mis-loaded pose or contact history throws stones centimetres; a trimmed bed only lets a few
+  // surface stones, freed by the trim, shift by about a millimetre.
+  EXPECT_LT(moved, 2e-3);
+  EXPECT_LT(mean_moved, 2e-4);
 }
 
 TEST(SampleFile, LoadsBesideOtherBodies) {
