@@ -563,9 +563,9 @@ bool World::refresh_positions_and_check() {
   // last rebuild, instead of a second parallel loop (and its barrier) for the displacement check.
   double max2 = 0.0;
   // Dynamic chunks: bodies range from 41-pebble clumps to single pad spheres, and the ballast
-  // comes first, so equal halves of the body list are far from equal work (a pad-bearing box test
-  // left the second thread waiting for a tenth of the step). Each body's result is its own, so
-  // the schedule does not change a bit.
+  // comes first, so equal halves of the body list are far from equal work (in a pad-bearing box
+  // test the fused gather took twice as long on the first thread as on the second). Each body's
+  // result is its own, so the schedule does not change a bit.
 #pragma omp parallel for schedule(dynamic, 128) \
     reduction(max                               \
               : max2) if (static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
