@@ -52,6 +52,8 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
         {"end_force_kN", 1e-3 * c.end_force_N},
         {"tracking_rms_kN", 1e-3 * c.tracking_rms_N},
         {"pad_compression_mm", 1e3 * c.pad_compression_m},
+        {"pad_max_overlap_ratio", c.pad_max_overlap_ratio},
+        {"pad_lattice_overlap_ratio", c.pad_lattice_overlap_ratio},
     };
     // Each asperity hangs by one bond and pad bonds never break, so broken bonds are broken
     // asperities in the breakage model.
@@ -76,6 +78,7 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
               {"wall_time_s", record.wall_time_s},
               {"pad_peak_compression_mm", 1e3 * record.pad_peak_compression_m},
               {"pad_peak_overlap_ratio", record.pad_peak_overlap_ratio},
+              {"pad_peak_lattice_overlap_ratio", record.pad_peak_lattice_overlap_ratio},
               {"pad_lattice_collapsed", record.pad_lattice_collapsed},
               {"broken_bonds_total", record.breaks.size()},
               {"code_version", version_string()}};
@@ -149,6 +152,8 @@ void write_results(const std::filesystem::path& file, const spec::JobSpec& spec,
   cyc.write("pad_compression", column(c, [](auto& r) { return r.pad_compression_m; }), "m");
   cyc.write("pad_max_overlap_ratio", column(c, [](auto& r) { return r.pad_max_overlap_ratio; }),
             "1");
+  cyc.write("pad_lattice_overlap_ratio",
+            column(c, [](auto& r) { return r.pad_lattice_overlap_ratio; }), "1");
 
   io::XdmfSeries xdmf;
   for (const Snapshot& snap : record.snapshots) {

@@ -185,9 +185,11 @@ void BoxTest::interface_counts(int& particles, int& contacts) const {
   particles = static_cast<int>(touching.size());
 }
 
-void BoxTest::pad_state(double& compression, double& max_overlap_ratio) const {
+void BoxTest::pad_state(double& compression, double& max_overlap_ratio,
+                        double& lattice_overlap_ratio) const {
   compression = 0.0;
   max_overlap_ratio = 0.0;
+  lattice_overlap_ratio = 0.0;
   if (pad_group_ < 0 || pad_top_.empty()) return;
   double top = 0.0, bottom = 0.0;
   for (auto b : pad_top_) top += world_.bodies().x[b].z();
@@ -197,11 +199,16 @@ void BoxTest::pad_state(double& compression, double& max_overlap_ratio) const {
   compression = pad_rest_thickness_ - (top - bottom);
   const auto& pebbles = world_.pebbles();
   const auto& bodies = world_.bodies();
+  // Two figures, because they mean different things. A stone corner or the sleeper face pressed
+  // into one pad sphere (the interface springs are the pad's soft linear ones) is a local dent;
+  // the lattice itself has collapsed only when its own spheres are crushed into each other.
   for (const auto& c : world_.contacts()) {
     const bool pad_a = bodies.group[pebbles.body[c.a]] == pad_group_;
     const bool pad_b = !c.wall && bodies.group[pebbles.body[c.b]] == pad_group_;
-    if (pad_a || pad_b)
-      max_overlap_ratio = std::max(max_overlap_ratio, c.overlap / pad_sphere_radius_);
+    if (!pad_a && !pad_b) continue;
+    const double ratio = c.overlap / pad_sphere_radius_;
+    max_overlap_ratio = std::max(max_overlap_ratio, ratio);
+    if (pad_a && pad_b) lattice_overlap_ratio = std::max(lattice_overlap_ratio, ratio);
   }
   for (std::uint32_t i = 0; i < world_.bonds(); ++i) {
     if (world_.bond_to_wall(i)) continue;
@@ -210,6 +217,7 @@ void BoxTest::pad_state(double& compression, double& max_overlap_ratio) const {
     const double overlap =
         pebbles.radius[a] + pebbles.radius[b] - (pebbles.x[b] - pebbles.x[a]).norm();
     max_overlap_ratio = std::max(max_overlap_ratio, overlap / pad_sphere_radius_);
+    lattice_overlap_ratio = std::max(lattice_overlap_ratio, overlap / pad_sphere_radius_);
   }
 }
 
@@ -253,10 +261,12 @@ void BoxTest::record_peak_instant(double t) {
   cur_.wall_friction_z_N = -(w[walls_.front].force.z() + w[walls_.back].force.z() +
                              w[walls_.side_y0].force.z() + w[walls_.side_y1].force.z());
   cur_.sleeper_force_at_peak_N = sleeper_force();
-  pad_state(cur_.pad_compression_m, cur_.pad_max_overlap_ratio);
+  pad_state(cur_.pad_compression_m, cur_.pad_max_overlap_ratio, cur_.pad_lattice_overlap_ratio);
   record_.pad_peak_compression_m = std::max(record_.pad_peak_compression_m, cur_.pad_compression_m);
   record_.pad_peak_overlap_ratio =
       std::max(record_.pad_peak_overlap_ratio, cur_.pad_max_overlap_ratio);
+  record_.pad_peak_lattice_overlap_ratio =
+      std::max(record_.pad_peak_lattice_overlap_ratio, cur_.pad_lattice_overlap_ratio);
   if (cycle_ == spec_.cycles) take_snapshot("max_load", t);
 }
 
@@ -446,11 +456,23 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
   record_.steps_by_limit = world_.steps_by_limit();
   record_.wall_time_s +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  if (record_.pad_peak_overlap_ratio > 0.5) {
+  // Half a radius of overlap between two pad spheres means the lattice no longer holds its
+  // geometry. A dent of more than a radius at the interface means a stone or the sleeper face
+  // reached past a pad sphere's centre: the soft interface spring was overloaded there, which the
+  // user should know even though the lattice stands.
+  if (record_.pad_peak_lattice_overlap_ratio > 0.5) {
     record_.pad_lattice_collapsed = true;
-    record_.warnings.push_back("pad lattice: a pad contact overlapped by " +
-                               std::to_string(record_.pad_peak_overlap_ratio) +
+    record_.warnings.push_back("pad lattice: two pad spheres overlapped by " +
+                               std::to_string(record_.pad_peak_lattice_overlap_ratio) +
                                " of a sphere radius; the lattice is no longer sound");
+  }
+  if (record_.pad_peak_overlap_ratio > 1.0 &&
+      record_.pad_peak_overlap_ratio > record_.pad_peak_lattice_overlap_ratio) {
+    record_.warnings.push_back(
+        "pad interface: a ballast stone or the sleeper face overlapped a pad sphere by " +
+        std::to_string(record_.pad_peak_overlap_ratio) +
+        " of its radius (past its centre) at the peak load; the lattice itself peaked at " +
+        std::to_string(record_.pad_peak_lattice_overlap_ratio));
   }
   return BoxTestOutcome::kCompleted;
 }
@@ -458,7 +480,7 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
 // ---- checkpoints -------------------------------------------------------------------------------
 
 namespace {
-constexpr std::uint32_t kBoxStateVersion = 2;
+constexpr std::uint32_t kBoxStateVersion = 3;
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
   w.put_vector(s.t_s);
@@ -561,6 +583,7 @@ std::string BoxTest::save_state() const {
   w.put(r.pad_lattice_collapsed);
   w.put(r.pad_peak_compression_m);
   w.put(r.pad_peak_overlap_ratio);
+  w.put(r.pad_peak_lattice_overlap_ratio);
   w.put<std::uint64_t>(r.warnings.size());
   for (const auto& s : r.warnings) w.put_string(s);
   w.put_string(to_json(r.bed).dump());
@@ -653,6 +676,7 @@ BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spe
   r.pad_lattice_collapsed = rd.get<bool>();
   r.pad_peak_compression_m = rd.get<double>();
   r.pad_peak_overlap_ratio = rd.get<double>();
+  r.pad_peak_lattice_overlap_ratio = rd.get<double>();
   const auto nw = rd.get<std::uint64_t>();
   for (std::uint64_t i = 0; i < nw; ++i) r.warnings.push_back(rd.get_string());
   r.bed = statistics_from_json(nlohmann::json::parse(rd.get_string()));

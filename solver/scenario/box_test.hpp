@@ -46,14 +46,15 @@ struct CycleRecord {
   double mean_contact_force_N = 0.0;  // time average over the cycle's samples
   double side_wall_force_N = 0.0;     // at the peak
   double side_y0_force_N = 0.0, side_y1_force_N = 0.0;
-  double bottom_wall_force_N = 0.0;      // at the peak, minus the ballast weight
-  double front_back_force_N = 0.0;       // at the peak (left out of Fig. 16, kept for balance)
-  double wall_friction_z_N = 0.0;        // vertical friction on the four box walls at the peak
-  double sleeper_force_at_peak_N = 0.0;  // achieved force at the peak instant (force balance)
-  std::uint64_t broken_bonds = 0;        // cumulative at the cycle's end
-  double tracking_rms_N = 0.0;           // RMS of target - achieved over the cycle
-  double pad_compression_m = 0.0;        // at the peak (0 without a pad)
-  double pad_max_overlap_ratio = 0.0;
+  double bottom_wall_force_N = 0.0;        // at the peak, minus the ballast weight
+  double front_back_force_N = 0.0;         // at the peak (left out of Fig. 16, kept for balance)
+  double wall_friction_z_N = 0.0;          // vertical friction on the four box walls at the peak
+  double sleeper_force_at_peak_N = 0.0;    // achieved force at the peak instant (force balance)
+  std::uint64_t broken_bonds = 0;          // cumulative at the cycle's end
+  double tracking_rms_N = 0.0;             // RMS of target - achieved over the cycle
+  double pad_compression_m = 0.0;          // at the peak (0 without a pad)
+  double pad_max_overlap_ratio = 0.0;      // any pad contact or bond, over the pad radius
+  double pad_lattice_overlap_ratio = 0.0;  // pad-pad bonds and contacts only
 };
 
 struct TimeSeries {
@@ -111,6 +112,7 @@ struct BoxTestRecord {
   bool pad_lattice_collapsed = false;
   double pad_peak_compression_m = 0.0;
   double pad_peak_overlap_ratio = 0.0;
+  double pad_peak_lattice_overlap_ratio = 0.0;
   std::vector<std::string> warnings;
   BedStatistics bed;
   nlohmann::json pad;  // the pad actually built (or null)
@@ -161,7 +163,8 @@ class BoxTest {
   void collect_breaks(double t);
   double estimate_sleeper_stiffness() const;
   void interface_counts(int& particles, int& contacts) const;
-  void pad_state(double& compression, double& max_overlap_ratio) const;
+  void pad_state(double& compression, double& max_overlap_ratio,
+                 double& lattice_overlap_ratio) const;
   double displacement() const;
 
   spec::JobSpec spec_;

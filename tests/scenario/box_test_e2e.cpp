@@ -137,9 +137,20 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   // The pad reports its compression and the largest overlap of its contacts.
   EXPECT_GT(soft.summary.at("run").at("pad_spheres").get<int>(), 1000);
   EXPECT_GT(soft.summary.at("run").at("pad_peak_compression_mm").get<double>(), 0.05);
-  EXPECT_GT(soft.summary.at("run").at("pad_peak_overlap_ratio").get<double>(), 0.0);
-  EXPECT_EQ(soft.summary.at("run").at("pad_lattice_collapsed").get<bool>(),
-            soft.summary.at("run").at("pad_peak_overlap_ratio").get<double>() > 0.5);
+  // The lattice figure is a subset of the any-contact one; "collapsed" is about the lattice.
+  const json& run = soft.summary.at("run");
+  const double any = run.at("pad_peak_overlap_ratio").get<double>();
+  const double lattice = run.at("pad_peak_lattice_overlap_ratio").get<double>();
+  EXPECT_GT(lattice, 0.0);
+  EXPECT_LE(lattice, any);
+  EXPECT_EQ(run.at("pad_lattice_collapsed").get<bool>(), lattice > 0.5);
+  const auto warned = [&](const std::string& prefix) {
+    for (const auto& w : soft.summary.at("warnings"))
+      if (w.get<std::string>().rfind(prefix, 0) == 0) return true;
+    return false;
+  };
+  EXPECT_EQ(warned("pad lattice:"), lattice > 0.5);
+  EXPECT_EQ(warned("pad interface:"), any > 1.0 && any > lattice);
   // A pad is softer: the trackbed stiffness drops (the paper's Fig. 11 finding, which at this
   // stiffness ratio holds for any bed).
   // Compared in the last cycle where both runs have one (a cycle may have none, see above).
