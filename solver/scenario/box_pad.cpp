@@ -39,9 +39,11 @@ PadSpec job_pad_spec(const nlohmann::json& pad) {
 }
 
 AttachedPad attach_job_pad(World& world, const BoxGeometry& geometry, std::uint32_t sleeper_wall,
-                           const nlohmann::json& pad, const std::string& /*preset*/) {
+                           const nlohmann::json& pad, double rotational_inertia_scale) {
   PadSpec spec = job_pad_spec(pad);
+  // The calibration of a custom modulus is quasi-static and runs with the exact inertia.
   if (spec.target_bedding_modulus_N_per_mm3) spec = resolve_pad_spec(spec);
+  spec.rotational_inertia_scale = rotational_inertia_scale;
   AttachedPad out;
   out.info = build_pad(world, geometry, sleeper_wall, spec);
   out.thickness_m = out.info.lattice.thickness_m;
@@ -60,7 +62,8 @@ AttachedPad attach_job_pad(World& world, const BoxGeometry& geometry, std::uint3
                      {"contact_bond_kn_N_per_m", spec.stiffness.contact_bond_kn_N_per_m},
                      {"parallel_bond_kn_Pa_per_m", spec.stiffness.parallel_bond_kn_Pa_per_m},
                      {"ballast_contact", to_string(spec.ballast_contact)},
-                     {"sleeper_bond", to_string(spec.sleeper_bond)}};
+                     {"sleeper_bond", to_string(spec.sleeper_bond)},
+                     {"rotational_inertia_scale", spec.rotational_inertia_scale}};
   if (spec.calibrated_to_N_per_mm3)
     out.description["calibrated_to_N_per_mm3"] = *spec.calibrated_to_N_per_mm3;
   return out;

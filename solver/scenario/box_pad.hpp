@@ -18,7 +18,8 @@ struct AttachedPad {
 // the field under /pad.
 PadSpec job_pad_spec(const nlohmann::json& pad);
 
+// `rotational_inertia_scale` is the job's solver.pad_rotational_inertia_scale (1: exact).
 AttachedPad attach_job_pad(World& world, const BoxGeometry& geometry, std::uint32_t sleeper_wall,
-                           const nlohmann::json& pad, const std::string& preset);
+                           const nlohmann::json& pad, double rotational_inertia_scale = 1.0);
 
 }  // namespace boxdem::scenario

@@ -80,6 +80,7 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
               {"pad_peak_overlap_ratio", record.pad_peak_overlap_ratio},
               {"pad_peak_lattice_overlap_ratio", record.pad_peak_lattice_overlap_ratio},
               {"pad_lattice_collapsed", record.pad_lattice_collapsed},
+              {"pad_rotational_inertia_scale", spec.solver.pad_rotational_inertia_scale},
               {"broken_bonds_total", record.breaks.size()},
               {"code_version", version_string()}};
   return {{"cycles", cycles}, {"run", run}, {"warnings", record.warnings}};

@@ -81,7 +81,8 @@ void BoxTest::setup(const std::filesystem::path& sample_file) {
   // The pad hangs beneath the sleeper inside the envelope the sample trimmed.
   double hang = 0.0;  // distance from the sleeper's bottom face to the lowest point below it
   if (spec_.has_pad()) {
-    const AttachedPad pad = attach_job_pad(world_, g, sleeper_, spec_.pad, spec_.preset);
+    const AttachedPad pad =
+        attach_job_pad(world_, g, sleeper_, spec_.pad, spec_.solver.pad_rotational_inertia_scale);
     pad_group_ = pad.info.group;
     pad_sphere_radius_ = pad.info.spec.sphere_radius_m;
     pad_top_ = pad.info.top_layer_bodies;

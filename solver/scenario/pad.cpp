@@ -129,6 +129,9 @@ void validate_pad_spec(const PadSpec& s) {
     }
   }
   positive(s.polyurethane_youngs_modulus_Pa, "/polyurethane_youngs_modulus_Pa");
+  if (!(s.rotational_inertia_scale >= 1.0 && s.rotational_inertia_scale <= 1000.0)) {
+    throw SpecError("/rotational_inertia_scale", "must be between 1 and 1000");
+  }
   if (!(s.polyurethane_poisson >= 0.0 && s.polyurethane_poisson < 0.5)) {
     throw SpecError("/polyurethane_poisson", "must be in [0, 0.5)");
   }
@@ -357,6 +360,7 @@ PadInfo attach_pad(World& world, const PadLattice& lattice, const PadSpec& spec,
   std::vector<std::uint32_t> pebble(lattice.size());
   for (std::size_t i = 0; i < lattice.size(); ++i) {
     const std::uint32_t b = world.add_sphere(lattice.centres[i], r, info.material, kPadGroup);
+    world.bodies().inertia[b] *= spec.rotational_inertia_scale;
     pebble[i] = world.bodies().pebble_begin[b];
   }
   info.sphere_count = static_cast<std::uint32_t>(lattice.size());

@@ -110,6 +110,12 @@ struct PadSpec {
   // kind USPs are made of (order of magnitude; a spec field, not a measured value).
   double polyurethane_youngs_modulus_Pa = 5e6;
   double polyurethane_poisson = 0.45;
+  // Rotational inertia scaling of the pad spheres only (issue 8 item 3): each sphere's moment of
+  // inertia is multiplied by this, its mass (so its weight and its translation) stays true. A
+  // 1.65 mm sphere on the pad's shear springs turns faster than anything else in a box test, so
+  // its rotation sets the time step (measured: 7.3e-6 s against 1.1e-5 s for the ballast in the
+  // tiny box); a quasi-static pad's spheres barely need their true spin inertia. 1 = exact.
+  double rotational_inertia_scale = 1.0;
 };
 
 // Presets: "table3" and "table4" (the paper's tables as they stand), "soft" (Table 3 scaled to

@@ -194,6 +194,96 @@ IndentationResult indent_pad(const IndentationSpec& spec) {
   return out;
 }
 
+ImpactResult impact_pad(const ImpactSpec& spec) {
+  const auto t_start = std::chrono::steady_clock::now();
+  validate_pad_spec(spec.pad);
+  if (!(spec.speed_m_per_s > 0.0)) throw SpecError("/speed_m_per_s", "must be positive");
+  if (!(spec.angle_deg >= 0.0 && spec.angle_deg < 90.0))
+    throw SpecError("/angle_deg", "must be in [0, 90)");
+  if (!(spec.duration_s > 0.0)) throw SpecError("/duration_s", "must be positive");
+  const auto mesh = geometry::library_shape(spec.stone);
+  if (!mesh) throw SpecError("/stone", "unknown library shape '" + spec.stone + "'");
+  geometry::BubblePackParams bp = geometry::BubblePackParams::paper();
+  bp.max_pebbles = spec.pebbles;
+  const geometry::ClumpTemplate clump =
+      geometry::scaled_to_sieve_size(geometry::bubble_pack(*mesh, bp), spec.sieve_size_m);
+
+  World w;
+  w.settings().gravity = Vec3::Zero();
+  w.settings().damping = spec.pad.local_damping;
+  // The step follows the contact as it stiffens (a few dozen steps from touch to peak). The
+  // engine's own bounds, impact included, are kept: the scheme under test is judged by them.
+  w.settings().dt.every_steps = 1;
+  Material ballast;
+  ballast.name = "ballast";
+  ballast.density_kg_per_m3 = spec.density_kg_per_m3;
+  ballast.elastic = {spec.shear_modulus_Pa, spec.poisson, false};
+  ballast.friction = spec.friction;
+  const auto ballast_mat = static_cast<std::uint16_t>(w.add_material(ballast));
+  Material wall = ballast;
+  wall.name = "sleeper";
+  const auto wall_mat = static_cast<std::uint16_t>(w.add_material(wall));
+
+  const double top_face = 0.1;
+  const PadLattice lattice =
+      patch_pad_lattice(spec.patch_columns, spec.patch_rows, top_face, spec.pad);
+  const std::uint32_t sleeper = w.add_wall(platen(top_face, wall_mat));
+  attach_pad(w, lattice, spec.pad, sleeper, std::nullopt);
+
+  std::vector<Vec3> offsets;
+  std::vector<double> radii;
+  double top = -std::numeric_limits<double>::max();
+  for (const auto& p : clump.pebbles) {
+    offsets.push_back(p.centre_m);
+    radii.push_back(p.radius_m);
+    top = std::max(top, p.centre_m.z() + p.radius_m);
+  }
+  const double pad_bottom = top_face - lattice.thickness_m;
+  const Vec3 centre(0.5 * (lattice.x0_m + lattice.x1_m), 0.5 * (lattice.y0_m + lattice.y1_m),
+                    pad_bottom - 2e-4 - top);
+  const std::uint32_t body =
+      w.add_body(centre, Quat::Identity(), clump.volume_m3 * spec.density_kg_per_m3,
+                 clump.principal_moments_m5 * spec.density_kg_per_m3, offsets, radii, ballast_mat,
+                 0, kNoGravity);
+  const double a = spec.angle_deg * kPi / 180.0;
+  w.bodies().v[body] = spec.speed_m_per_s * Vec3(std::sin(a), 0.0, std::cos(a));
+  const std::uint32_t p0 = w.bodies().pebble_begin[body], p1 = w.bodies().pebble_begin[body + 1];
+  const double r_pad = spec.pad.sphere_radius_m;
+
+  ImpactResult out;
+  out.dt_min_s = std::numeric_limits<double>::max();
+  double dt_sum = 0.0;
+  double contact_z = std::numeric_limits<double>::quiet_NaN();
+  while (w.time() < spec.duration_s) {
+    w.step();
+    ++out.steps;
+    dt_sum += w.dt();
+    out.dt_min_s = std::min(out.dt_min_s, w.dt());
+    out.peak_sleeper_force_N = std::max(out.peak_sleeper_force_N, w.walls()[sleeper].force.z());
+    bool touching = false;
+    for (const ContactView& c : w.contacts()) {
+      if (c.wall) continue;
+      const bool a_stone = c.a >= p0 && c.a < p1, b_stone = c.b >= p0 && c.b < p1;
+      if (a_stone == b_stone || c.overlap <= 0.0) continue;
+      touching = true;
+      out.peak_ballast_overlap_ratio = std::max(out.peak_ballast_overlap_ratio, c.overlap / r_pad);
+    }
+    const double z = w.bodies().x[body].z();
+    if (touching) {
+      out.contact_time_s += w.dt();
+      if (std::isnan(contact_z)) contact_z = z;
+    }
+    if (!std::isnan(contact_z))
+      out.max_indentation_m = std::max(out.max_indentation_m, z - contact_z);
+  }
+  out.final_velocity_m_s = w.bodies().v[body];
+  out.final_spin_rad_s = w.bodies().omega[body];
+  out.dt_mean_s = out.steps ? dt_sum / static_cast<double>(out.steps) : 0.0;
+  out.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return out;
+}
+
 std::vector<BallastContactStudyRow> ballast_contact_study(const BallastContactStudySpec& spec) {
   std::vector<BallastContactStudyRow> rows;
   const PadSpec base = resolve_pad_spec(spec.pad_test.pad, spec.pad_test);

@@ -78,6 +78,43 @@ struct BallastContactStudySpec {
 
 std::vector<BallastContactStudyRow> ballast_contact_study(const BallastContactStudySpec& spec);
 
+// ---- a free impact: the check of the faster scheme (issue 8 item 3) ---------------------------
+//
+// The same stone and patch as the indentation, but the stone is free: it flies into the pad at
+// `speed_m_per_s`, `angle_deg` off the pad's normal (so friction drags the face sideways and the
+// pad spheres turn), under the pad's local damping and no gravity, for `duration_s`. What a
+// scheme that changes the pad's dynamics must leave alone: the peak force on the sleeper, the
+// deepest indentation, and the stone's velocity and spin afterwards.
+struct ImpactSpec {
+  PadSpec pad = pad_preset("soft");
+  int patch_columns = 26;
+  int patch_rows = 26;
+  std::string stone = "ballast-01";
+  double sieve_size_m = 0.040;
+  int pebbles = 41;
+  double density_kg_per_m3 = 2960.0;
+  double shear_modulus_Pa = 28e9;
+  double poisson = 0.25;
+  double friction = 0.5;
+  double speed_m_per_s = 0.5;  // the servo's sleeper moves at up to 0.25 m/s
+  double angle_deg = 30.0;
+  double duration_s = 0.02;
+};
+
+struct ImpactResult {
+  double peak_sleeper_force_N = 0.0;
+  double max_indentation_m = 0.0;  // along the normal, past first contact
+  Vec3 final_velocity_m_s = Vec3::Zero();
+  Vec3 final_spin_rad_s = Vec3::Zero();
+  double contact_time_s = 0.0;  // time with at least one stone-pad contact
+  double peak_ballast_overlap_ratio = 0.0;
+  std::uint64_t steps = 0;
+  double dt_min_s = 0.0, dt_mean_s = 0.0;
+  double wall_time_s = 0.0;
+};
+
+ImpactResult impact_pad(const ImpactSpec& spec);
+
 // ---- part (4): smoke box tests ------------------------------------------------------------
 
 // What one box test reports for the comparison; the runner is the box test's owner's.

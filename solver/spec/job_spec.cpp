@@ -104,6 +104,7 @@ JobSpec parse_job_spec(const json& given) {
     }
     take(v, "timestep_safety", s.solver.timestep_safety);
     take(v, "timestep_max_s", s.solver.timestep_max_s);
+    take(v, "pad_rotational_inertia_scale", s.solver.pad_rotational_inertia_scale);
   }
   if (given.contains("output")) {
     const json& o = given.at("output");
@@ -141,7 +142,8 @@ json to_json(const JobSpec& s) {
                 {"rigid", s.walls.rigid}};
   j["solver"] = {{"timestep_s", s.solver.auto_timestep ? json("auto") : json(s.solver.timestep_s)},
                  {"timestep_safety", s.solver.timestep_safety},
-                 {"timestep_max_s", s.solver.timestep_max_s}};
+                 {"timestep_max_s", s.solver.timestep_max_s},
+                 {"pad_rotational_inertia_scale", s.solver.pad_rotational_inertia_scale}};
   j["output"] = {{"sample_interval_s", s.output.sample_interval_s},
                  {"checkpoint_interval_s", s.output.checkpoint_interval_s}};
   return j;

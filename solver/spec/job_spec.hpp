@@ -29,6 +29,9 @@ struct SolverSpec {
   double timestep_s = 1e-6;  // when !auto_timestep
   double timestep_safety = 0.5;
   double timestep_max_s = 2e-5;
+  // The faster scheme of issue 8 item 3, off (1) by default: the pad spheres' moments of inertia
+  // times this, their mass true (scenario::PadSpec::rotational_inertia_scale).
+  double pad_rotational_inertia_scale = 1.0;
 };
 
 struct OutputSpec {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "solver/core/error.hpp"
 #include "solver/scenario/pad_study.hpp"
@@ -75,6 +76,50 @@ TEST(PadStudy, SmokeBoxAggregation) {
   EXPECT_NEAR(rows[0].sd_settlement_m, 1e-4, 1e-15);
   EXPECT_NEAR(rows[1].mean_stiffness_N_per_m, 2e8, 1e-6);
   EXPECT_EQ(rows[1].sd_stiffness_N_per_m, 0.0);
+}
+
+// The faster scheme of issue 8 item 3: the pad spheres' moments of inertia scaled, their mass
+// true. Its deterministic checks: the pad-test modulus and one stone's free, oblique impact on
+// the pad agree with the exact scheme within 1 %, while the time step grows.
+TEST(PadInertiaScaling, PadTestModulusIsUnchanged) {
+  PadTestSpec t;
+  t.pad = pad_preset("soft");
+  t.patch_columns = t.patch_rows = 12;
+  t.loading_periods = 20.0;
+  t.tension = false;
+  const PadTestCurve exact = run_pad_test_mode(t, PadTestMode::kCompression);
+  t.pad.rotational_inertia_scale = 4.0;
+  const PadTestCurve scaled = run_pad_test_mode(t, PadTestMode::kCompression);
+  std::printf("pad-test modulus: exact %.5f, inertia x4 %.5f N/mm^3; min dt %.3g / %.3g s\n",
+              exact.modulus_N_per_mm3, scaled.modulus_N_per_mm3, exact.dt_min_s, scaled.dt_min_s);
+  EXPECT_NEAR(scaled.modulus_N_per_mm3 / exact.modulus_N_per_mm3, 1.0, 0.01);
+}
+
+TEST(PadInertiaScaling, OneStoneImpactIsUnchangedWithALargerStep) {
+  ImpactSpec s;
+  s.patch_columns = s.patch_rows = 16;
+  s.sieve_size_m = 0.025;
+  const ImpactResult exact = impact_pad(s);
+  s.pad.rotational_inertia_scale = 4.0;
+  const ImpactResult scaled = impact_pad(s);
+  for (const ImpactResult* r : {&exact, &scaled}) {
+    std::printf(
+        "impact: peak %.4f N, depth %.5f mm, v (%.5f, %.5f, %.5f) m/s, spin %.5f rad/s, contact "
+        "%.5f s, %llu steps, mean dt %.3g s\n",
+        r->peak_sleeper_force_N, 1e3 * r->max_indentation_m, r->final_velocity_m_s.x(),
+        r->final_velocity_m_s.y(), r->final_velocity_m_s.z(), r->final_spin_rad_s.norm(),
+        r->contact_time_s, static_cast<unsigned long long>(r->steps), r->dt_mean_s);
+  }
+  // The stone did hit the pad, hard enough to dent it.
+  ASSERT_GT(exact.peak_sleeper_force_N, 1.0);
+  ASSERT_GT(exact.max_indentation_m, 1e-4);
+  EXPECT_NEAR(scaled.peak_sleeper_force_N / exact.peak_sleeper_force_N, 1.0, 0.01);
+  EXPECT_NEAR(scaled.max_indentation_m / exact.max_indentation_m, 1.0, 0.01);
+  EXPECT_LT((scaled.final_velocity_m_s - exact.final_velocity_m_s).norm(), 0.01 * s.speed_m_per_s);
+  // The spin the oblique hit gives the stone, within 1 % of what its speed over its size gives.
+  const double spin_scale = s.speed_m_per_s / (0.5 * s.sieve_size_m);
+  EXPECT_LT((scaled.final_spin_rad_s - exact.final_spin_rad_s).norm(), 0.01 * spin_scale);
+  EXPECT_GT(scaled.dt_mean_s, 1.2 * exact.dt_mean_s);
 }
 
 }  // namespace
