@@ -52,10 +52,19 @@ double depth_at(const IndentationResult& r, double force) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-}  // namespace
+// A patch of pad bonded under a fixed rigid platen (the sleeper) and one bubble-packed ballast
+// stone lying on its flat side (principal frame: z is the short axis) under the patch's centre,
+// its highest point 0.2 mm below the pad; no gravity, the pad's local damping. Shared by the
+// indentation and the impact, whose specs name the same fields.
+struct StoneUnderPad {
+  World world;
+  std::uint32_t sleeper = 0, body = 0, first_pebble = 0, end_pebble = 0;
+  PadInfo pad;
+  Vec3 start = Vec3::Zero();
+};
 
-IndentationResult indent_pad(const IndentationSpec& spec) {
-  const auto t_start = std::chrono::steady_clock::now();
+template <class Spec>
+StoneUnderPad stone_under_pad(const Spec& spec, std::uint8_t body_flags) {
   validate_pad_spec(spec.pad);
   const auto mesh = geometry::library_shape(spec.stone);
   if (!mesh) throw SpecError("/stone", "unknown library shape '" + spec.stone + "'");
@@ -64,12 +73,12 @@ IndentationResult indent_pad(const IndentationSpec& spec) {
   const geometry::ClumpTemplate clump =
       geometry::scaled_to_sieve_size(geometry::bubble_pack(*mesh, bp), spec.sieve_size_m);
 
-  World w;
+  StoneUnderPad rig;
+  World& w = rig.world;
   w.settings().gravity = Vec3::Zero();
   w.settings().damping = spec.pad.local_damping;
-  w.settings().dt.impact_steps = 0.0;
   // The contact stiffens from nothing to the peak force within a few dozen steps, faster than the
-  // usual re-estimate interval: the step this study reports must follow it step by step.
+  // usual re-estimate interval: the step must follow it step by step.
   w.settings().dt.every_steps = 1;
   Material ballast;
   ballast.name = "ballast";
@@ -84,11 +93,9 @@ IndentationResult indent_pad(const IndentationSpec& spec) {
   const double top_face = 0.1;
   const PadLattice lattice =
       patch_pad_lattice(spec.patch_columns, spec.patch_rows, top_face, spec.pad);
-  const std::uint32_t sleeper = w.add_wall(platen(top_face, wall_mat));
-  const PadInfo pad = attach_pad(w, lattice, spec.pad, sleeper, std::nullopt);
+  rig.sleeper = w.add_wall(platen(top_face, wall_mat));
+  rig.pad = attach_pad(w, lattice, spec.pad, rig.sleeper, std::nullopt);
 
-  // The clump lies on its flat side (principal frame: z is the short axis) under the patch's
-  // centre, its highest point 0.2 mm below the pad.
   std::vector<Vec3> offsets;
   std::vector<double> radii;
   double top = -std::numeric_limits<double>::max();
@@ -97,15 +104,30 @@ IndentationResult indent_pad(const IndentationSpec& spec) {
     radii.push_back(p.radius_m);
     top = std::max(top, p.centre_m.z() + p.radius_m);
   }
-  const double pad_bottom = top_face - lattice.thickness_m;
-  const Vec3 centre(0.5 * (lattice.x0_m + lattice.x1_m), 0.5 * (lattice.y0_m + lattice.y1_m),
-                    pad_bottom - 2e-4 - top);
-  const std::uint32_t body =
-      w.add_body(centre, Quat::Identity(), clump.volume_m3 * spec.density_kg_per_m3,
-                 clump.principal_moments_m5 * spec.density_kg_per_m3, offsets, radii, ballast_mat,
-                 0, kFixTranslation | kFixRotation | kNoGravity);
+  const double pad_bottom_z = top_face - lattice.thickness_m;
+  rig.start = Vec3(0.5 * (lattice.x0_m + lattice.x1_m), 0.5 * (lattice.y0_m + lattice.y1_m),
+                   pad_bottom_z - 2e-4 - top);
+  rig.body = w.add_body(rig.start, Quat::Identity(), clump.volume_m3 * spec.density_kg_per_m3,
+                        clump.principal_moments_m5 * spec.density_kg_per_m3, offsets, radii,
+                        ballast_mat, 0, body_flags);
+  rig.first_pebble = w.bodies().pebble_begin[rig.body];
+  rig.end_pebble = w.bodies().pebble_begin[rig.body + 1];
+  return rig;
+}
+
+}  // namespace
+
+IndentationResult indent_pad(const IndentationSpec& spec) {
+  const auto t_start = std::chrono::steady_clock::now();
+  StoneUnderPad rig = stone_under_pad(spec, kFixTranslation | kFixRotation | kNoGravity);
+  World& w = rig.world;
+  w.settings().dt.impact_steps = 0.0;
+  const std::uint32_t body = rig.body, sleeper = rig.sleeper;
+  const PadInfo& pad = rig.pad;
+  const Vec3 centre = rig.start;
+  const double pad_thickness = rig.pad.lattice.thickness_m;
   w.bodies().v[body] = Vec3(0, 0, spec.speed_m_per_s);
-  const std::uint32_t p0 = w.bodies().pebble_begin[body], p1 = w.bodies().pebble_begin[body + 1];
+  const std::uint32_t p0 = rig.first_pebble, p1 = rig.end_pebble;
   const double r_pad = spec.pad.sphere_radius_m;
 
   IndentationResult out;
@@ -114,13 +136,14 @@ IndentationResult indent_pad(const IndentationSpec& spec) {
     double m_min = std::numeric_limits<double>::max(), r_min = m_min;
     for (double m : w.bodies().mass) m_min = std::min(m_min, m);
     for (double r : w.pebbles().radius) r_min = std::min(r_min, r);
-    const laws::HertzParams hp = laws::hertz_params(ballast.elastic, ballast.elastic, 0.5);
+    const laws::ElasticMaterial stone = {spec.shear_modulus_Pa, spec.poisson, false};
+    const laws::HertzParams hp = laws::hertz_params(stone, stone, 0.5);
     out.impact_limit_dt_s = impact_limit_dt(m_min, r_min, hp.e_star_Pa, spec.speed_m_per_s);
   }
   // Expected depth, for the sample spacing and a cap: a few pad thicknesses is plenty (beyond
   // that the clump is pressing the sleeper through the pad).
-  const double du = lattice.thickness_m / std::max(spec.curve_points / 4, 1);
-  const double max_travel = 4.0 * lattice.thickness_m + 2e-4;
+  const double du = pad_thickness / std::max(spec.curve_points / 4, 1);
+  const double max_travel = 4.0 * pad_thickness + 2e-4;
   double contact_z = std::numeric_limits<double>::quiet_NaN();
   double next = 0.0;
   double dt_sum = 0.0;
@@ -196,58 +219,17 @@ IndentationResult indent_pad(const IndentationSpec& spec) {
 
 ImpactResult impact_pad(const ImpactSpec& spec) {
   const auto t_start = std::chrono::steady_clock::now();
-  validate_pad_spec(spec.pad);
   if (!(spec.speed_m_per_s > 0.0)) throw SpecError("/speed_m_per_s", "must be positive");
   if (!(spec.angle_deg >= 0.0 && spec.angle_deg < 90.0))
     throw SpecError("/angle_deg", "must be in [0, 90)");
   if (!(spec.duration_s > 0.0)) throw SpecError("/duration_s", "must be positive");
-  const auto mesh = geometry::library_shape(spec.stone);
-  if (!mesh) throw SpecError("/stone", "unknown library shape '" + spec.stone + "'");
-  geometry::BubblePackParams bp = geometry::BubblePackParams::paper();
-  bp.max_pebbles = spec.pebbles;
-  const geometry::ClumpTemplate clump =
-      geometry::scaled_to_sieve_size(geometry::bubble_pack(*mesh, bp), spec.sieve_size_m);
-
-  World w;
-  w.settings().gravity = Vec3::Zero();
-  w.settings().damping = spec.pad.local_damping;
-  // The step follows the contact as it stiffens (a few dozen steps from touch to peak). The
-  // engine's own bounds, impact included, are kept: the scheme under test is judged by them.
-  w.settings().dt.every_steps = 1;
-  Material ballast;
-  ballast.name = "ballast";
-  ballast.density_kg_per_m3 = spec.density_kg_per_m3;
-  ballast.elastic = {spec.shear_modulus_Pa, spec.poisson, false};
-  ballast.friction = spec.friction;
-  const auto ballast_mat = static_cast<std::uint16_t>(w.add_material(ballast));
-  Material wall = ballast;
-  wall.name = "sleeper";
-  const auto wall_mat = static_cast<std::uint16_t>(w.add_material(wall));
-
-  const double top_face = 0.1;
-  const PadLattice lattice =
-      patch_pad_lattice(spec.patch_columns, spec.patch_rows, top_face, spec.pad);
-  const std::uint32_t sleeper = w.add_wall(platen(top_face, wall_mat));
-  attach_pad(w, lattice, spec.pad, sleeper, std::nullopt);
-
-  std::vector<Vec3> offsets;
-  std::vector<double> radii;
-  double top = -std::numeric_limits<double>::max();
-  for (const auto& p : clump.pebbles) {
-    offsets.push_back(p.centre_m);
-    radii.push_back(p.radius_m);
-    top = std::max(top, p.centre_m.z() + p.radius_m);
-  }
-  const double pad_bottom = top_face - lattice.thickness_m;
-  const Vec3 centre(0.5 * (lattice.x0_m + lattice.x1_m), 0.5 * (lattice.y0_m + lattice.y1_m),
-                    pad_bottom - 2e-4 - top);
-  const std::uint32_t body =
-      w.add_body(centre, Quat::Identity(), clump.volume_m3 * spec.density_kg_per_m3,
-                 clump.principal_moments_m5 * spec.density_kg_per_m3, offsets, radii, ballast_mat,
-                 0, kNoGravity);
+  // The engine's own step bounds, impact included, are kept: the scheme is judged by them.
+  StoneUnderPad rig = stone_under_pad(spec, kNoGravity);
+  World& w = rig.world;
+  const std::uint32_t body = rig.body, sleeper = rig.sleeper;
   const double a = spec.angle_deg * kPi / 180.0;
   w.bodies().v[body] = spec.speed_m_per_s * Vec3(std::sin(a), 0.0, std::cos(a));
-  const std::uint32_t p0 = w.bodies().pebble_begin[body], p1 = w.bodies().pebble_begin[body + 1];
+  const std::uint32_t p0 = rig.first_pebble, p1 = rig.end_pebble;
   const double r_pad = spec.pad.sphere_radius_m;
 
   ImpactResult out;
