@@ -56,6 +56,13 @@ TEST(JobSpec, BadSpecsNameTheField) {
   EXPECT_EQ(error_pointer(json{{"preset", "huge"}}).substr(0, 8), "/preset ");
   EXPECT_EQ(error_pointer(json{{"ballast", {{"friction", -1}}}}).substr(0, 9), "/ballast/");
   EXPECT_EQ(error_pointer(json::array()), " | a job spec must be a JSON object");
+  // The faster pad scheme only ever makes the spheres' spin heavier.
+  EXPECT_EQ(error_pointer(json{{"solver", {{"pad_rotational_inertia_scale", 0.5}}}}),
+            "/solver/pad_rotational_inertia_scale | must be >= 1");
+  EXPECT_EQ(parse_job_spec(json{{"solver", {{"pad_rotational_inertia_scale", 4}}}})
+                .solver.pad_rotational_inertia_scale,
+            4.0);
+  EXPECT_EQ(parse_job_spec(json::object()).solver.pad_rotational_inertia_scale, 1.0);
 }
 
 TEST(JobSpec, SampleKeyIgnoresThePadAndLoads) {
