@@ -71,7 +71,15 @@ def one_seed(args, seed):
             with open(summary_file) as f:
                 cached = json.load(f)
             if cached.get("spec") == spec:
-                result[name] = cached["figures"]
+                figures = cached["figures"]
+                if "gave_way" not in figures:  # written by an earlier version of this script
+                    s = json.loads(run([args.boxdem, "summary", os.path.join(d, f"{name}.h5")],
+                                       os.path.join(d, f"{name}.summary.err")))
+                    missed = f"cycle {s['cycles'][-1]['cycle']}: the servo missed"
+                    figures["gave_way"] = any(w.startswith(missed) for w in s["warnings"])
+                    with open(summary_file, "w") as f:
+                        json.dump({"spec": spec, "figures": figures}, f)
+                result[name] = figures
                 continue
         spec_file = os.path.join(d, f"{name}.json")
         with open(spec_file, "w") as f:
@@ -82,6 +90,7 @@ def one_seed(args, seed):
         wall = time.monotonic() - start
         s = json.loads(out)
         last = s["cycles"][-1]
+        missed = f"cycle {last['cycle']}: the servo missed"
         figures = {
             "settlement_mm": last["permanent_settlement_mm"],
             "stiffness_kN_per_mm": last["stiffness_kN_per_mm"],
@@ -90,6 +99,7 @@ def one_seed(args, seed):
             "simulated_time_s": s["run"]["simulated_time_s"],
             "wall_time_s": wall,
             "steps_by_timestep_limit": s["run"]["steps_by_timestep_limit"],
+            "gave_way": any(w.startswith(missed) for w in s["warnings"]),
         }
         with open(summary_file, "w") as f:
             json.dump({"spec": spec, "figures": figures}, f)
@@ -104,11 +114,18 @@ def mean_sd(xs):
     return m, sd
 
 
-def verdict(rows, key):
+def carried(figures):
+    """A run whose bed carried the load in its last cycle: a stiffness defined and the servo
+    within its 2 % tracking bound (the run's own warning says when it was not)."""
+    return figures["stiffness_kN_per_mm"] is not None and not figures["gave_way"]
+
+
+def verdict(rows, key, carried_only=False):
     pairs = [(r["exact"][key], r["scaled"][key]) for r in rows
-             if r["exact"][key] is not None and r["scaled"][key] is not None]
+             if r["exact"][key] is not None and r["scaled"][key] is not None and
+             (not carried_only or (carried(r["exact"]) and carried(r["scaled"])))]
     n = len(pairs)
-    out = {"quantity": key, "beds": n}
+    out = {"quantity": key, "beds": n, "beds_that_carried_the_load_only": carried_only}
     if n < 3:
         out["pass"] = False
         out["why"] = "fewer than 3 beds with the quantity defined in both runs"
@@ -162,6 +179,11 @@ def main():
               "wall_ratio_exact_over_scaled": wall_ratio,
               "verdicts": [verdict(rows, "settlement_mm"), verdict(rows, "stiffness_kN_per_mm")]}
     result["pass"] = all(v["pass"] for v in result["verdicts"])
+    # The same on the beds where both runs carried the load (a bed that gives way is chaotic:
+    # any change of the arithmetic sends it down another path). Informative; the verdict is the
+    # one over all beds.
+    result["verdicts_beds_that_carried_the_load"] = [
+        verdict(rows, "settlement_mm", True), verdict(rows, "stiffness_kN_per_mm", True)]
     with open(os.path.join(args.out, "verdict.json"), "w") as f:
         json.dump(result, f, indent=1)
     print(json.dumps(result, indent=1))
