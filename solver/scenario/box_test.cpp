@@ -201,8 +201,9 @@ void BoxTest::pad_state(double& compression, double& max_overlap_ratio,
   const auto& pebbles = world_.pebbles();
   const auto& bodies = world_.bodies();
   // Two figures, because they mean different things. A stone corner or the sleeper face pressed
-  // into one pad sphere (the interface springs are the pad's soft linear ones) is a local dent;
-  // the lattice itself has collapsed only when its own spheres are crushed into each other.
+  // into one pad sphere (with the default linear ballast-pad law the interface springs are the
+  // pad's soft ones) is a local dent; the lattice itself has collapsed only when its own spheres
+  // are crushed into each other.
   for (const auto& c : world_.contacts()) {
     const bool pad_a = bodies.group[pebbles.body[c.a]] == pad_group_;
     const bool pad_b = !c.wall && bodies.group[pebbles.body[c.b]] == pad_group_;

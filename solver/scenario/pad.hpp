@@ -111,10 +111,11 @@ struct PadSpec {
   double polyurethane_youngs_modulus_Pa = 5e6;
   double polyurethane_poisson = 0.45;
   // Rotational inertia scaling of the pad spheres only (issue 8 item 3): each sphere's moment of
-  // inertia is multiplied by this, its mass (so its weight and its translation) stays true. A
-  // 1.65 mm sphere on the pad's shear springs turns faster than anything else in a box test, so
-  // its rotation sets the time step (measured: 7.3e-6 s against 1.1e-5 s for the ballast in the
-  // tiny box); a quasi-static pad's spheres barely need their true spin inertia. 1 = exact.
+  // inertia is multiplied by this, its mass (so its weight and its translation) stays true. Where
+  // the ballast is lightly loaded (the tiny box) a 1.65 mm sphere on the pad's shear springs is
+  // what turns fastest and sets the time step (7.3e-6 s against 1.1e-5 s for the ballast alone);
+  // a quasi-static pad's spheres barely need their true spin inertia. At paper scale the loaded
+  // stones set the step and this gains nothing (docs/results.md). 1 = exact.
   double rotational_inertia_scale = 1.0;
 };
 

@@ -93,7 +93,8 @@ PadSpec pad_spec_from_json(const json& j, const std::string& pointer) {
                                               "ballast_contact",
                                               "sleeper_bond",
                                               "polyurethane_youngs_modulus_Pa",
-                                              "polyurethane_poisson"};
+                                              "polyurethane_poisson",
+                                              "rotational_inertia_scale"};
   for (const auto& [key, value] : j.items()) {
     if (!known.count(key)) throw SpecError(pointer + "/" + key, "unknown field");
   }
@@ -162,6 +163,7 @@ PadSpec pad_spec_from_json(const json& j, const std::string& pointer) {
   }
   opt("polyurethane_youngs_modulus_Pa", s.polyurethane_youngs_modulus_Pa);
   opt("polyurethane_poisson", s.polyurethane_poisson);
+  opt("rotational_inertia_scale", s.rotational_inertia_scale);
   // A geometry change voids a preset's calibration.
   if (j.contains("sphere_radius_m") || j.contains("layers") || j.contains("radius_multiplier") ||
       j.contains("sleeper_bond")) {
@@ -192,7 +194,8 @@ json to_json(const PadSpec& s) {
             {"ballast_contact", to_string(s.ballast_contact)},
             {"sleeper_bond", to_string(s.sleeper_bond)},
             {"polyurethane_youngs_modulus_Pa", s.polyurethane_youngs_modulus_Pa},
-            {"polyurethane_poisson", s.polyurethane_poisson}};
+            {"polyurethane_poisson", s.polyurethane_poisson},
+            {"rotational_inertia_scale", s.rotational_inertia_scale}};
   if (s.target_bedding_modulus_N_per_mm3) {
     // A target replaces the stiffnesses on reading, so write only the target and the rest.
     for (const char* key :

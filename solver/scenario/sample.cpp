@@ -34,7 +34,7 @@ BedSettings bed_preset(std::string_view name) {
   if (name == "paper") return s;
   if (name == "smoke") {
     // The box at 0.45 of the paper's (0.135 x 0.315 x 0.2025 m, three to four stones across) with
-    // paper-sized stones of 10 pebbles from four shapes: about 190 clumps created, 100 kept. The
+    // paper-sized stones of 10 pebbles from four shapes: about 130 kept (134 for seed 1). The
     // phases are capped (0.7, 0.35, 0.15 s) so that it takes about 15 s on one thread; whether
     // each reached the paper's criterion is in the statistics (usually not: see the report).
     s.prepare.box = s.prepare.box.scaled(0.45);

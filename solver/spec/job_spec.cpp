@@ -161,7 +161,8 @@ json preset_differences(const std::string& preset) {
   if (preset == "paper") return json::array();
   if (preset == "smoke") {
     return {"box, sleeper and pad envelope scaled by 0.45 (all lengths)",
-            "about 130 clumps of 10 pebbles from four shapes instead of 1580 of 41 (bed_preset(\"smoke\"))",
+            "about 130 clumps of 10 pebbles from four shapes instead of 1580 of 41 "
+            "(bed_preset(\"smoke\"))",
             "loads scaled with the sleeper's base area (same bearing pressure, 0.04-0.53 MPa)",
             "3 load cycles by default"};
   }

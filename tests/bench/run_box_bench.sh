@@ -3,24 +3,24 @@
 # (solver.pad_rotational_inertia_scale).
 #
 #   tests/bench/run_box_bench.sh BED.h5 [BOXDEM]   (default build/service/boxdem; env: REPEATS=3,
-#                                                  SLICE_S=200, THREADS=2, SCALE=4, PAD=soft,
+#                                                  SLICE_S=400, THREADS=2, SCALE=4, PAD=soft,
 #                                                  PRESET=paper (must match the bed),
 #                                                  WORK=/tmp/boxdem_box_bench)
 #
 # BED.h5 is a prepared paper-scale bed (`boxdem prepare`), so that both schemes load the same
 # stones. Each repeat runs, interleaved, the exact and the scaled scheme for SLICE_S wall seconds
-# each (a SIGTERM then writes a checkpoint and stops the run), and reads how far in simulated time
-# it got from its last progress line. Printed per
-# run: simulated seconds reached, wall seconds per simulated second and the 15-cycle projection
-# (5.1 s simulated: 0.1 s of seating and 15 cycles at 3 Hz); then medians and the ratio of the
-# medians, with `uptime` logged at each run (the machine is shared and noisy, so only ratios
-# within one invocation mean much). A slice covers the seating and the first part of cycle 1,
-# where the bed moves most: a whole cycle costs somewhat more per simulated second.
+# each (a SIGTERM then writes a checkpoint and stops the run). The rate is taken from the
+# time-stamped progress lines of the loading phase only (seating, about 90 s of a paper-scale
+# soft-pad slice on 2 threads, runs at a larger step). Printed per run: wall seconds per
+# simulated second of loading and the 15-cycle projection (5.1 s simulated); then medians and the
+# ratio of the medians, with `uptime` logged at each run (the machine is shared and noisy, so
+# only ratios within one invocation mean much). A slice covers the first part of cycle 1 only;
+# a run's full `summary.run.steps` over whole cycles is the better figure when there is time.
 set -euo pipefail
 BED=${1:?usage: run_box_bench.sh BED.h5 [BOXDEM]}
 BOXDEM=${2:-build/service/boxdem}
 REPEATS=${REPEATS:-3}
-SLICE_S=${SLICE_S:-200}
+SLICE_S=${SLICE_S:-400}
 THREADS=${THREADS:-2}
 SCALE=${SCALE:-4}
 PAD=${PAD:-soft}
@@ -35,7 +35,12 @@ printf '{"preset":"%s","seed":1,"pad":"%s","cycles":15}\n' "$PRESET" "$PAD" > "$
 printf '{"preset":"%s","seed":1,"pad":"%s","cycles":15,"solver":{"pad_rotational_inertia_scale":%s}}\n' \
   "$PRESET" "$PAD" "$SCALE" > "$WORK/scaled.json"
 
-declare -A REACHED
+# Progress lines end in '\r'; each gets the wall-clock time it arrived, so the rate can be taken
+# over the loading phase alone (seating runs at a larger step than loading and would flatter
+# the projection).
+stamp() { while IFS= read -r -d $'\r' line; do printf '%s %s\n' "$(date +%s.%N)" "$line"; done; }
+
+declare -A RATE
 for r in $(seq 1 "$REPEATS"); do
   for scheme in exact scaled; do
     out="$WORK/$scheme.$r"
@@ -43,27 +48,38 @@ for r in $(seq 1 "$REPEATS"); do
     echo "repeat $r $scheme: $(uptime)"
     set +e
     timeout -s TERM "$SLICE_S" "$BOXDEM" run "$WORK/$scheme.json" -o "$out.h5" --sample "$BED" \
-      --threads "$THREADS" > "$out.out" 2> "$out.err"
+      --threads "$THREADS" > "$out.out" 2> >(stamp > "$out.err")
+    rc=$?
     set -e
-    # The last progress line: "loading   cycle  1/15  t   0.120 s  dt ...": t counts from the
-    # start of cyclic loading, so seating (0.1 s) shows negative times.
-    last=$(tr '\r' '\n' < "$out.err" | grep -E '^(seating|loading) ' | tail -1)
-    t=$(awk '{for (i = 1; i < NF; ++i) if ($i == "t") print $(i + 1)}' <<< "$last")
-    sim=$(awk -v t="$t" 'BEGIN { printf "%.4f", 0.1 + t }')
-    REACHED[$scheme.$r]=$sim
-    awk -v s="$sim" -v w="$SLICE_S" -v n="$scheme" -v r="$r" 'BEGIN {
-      printf "  %s repeat %d: %.4f s simulated in %d s: %.0f s per simulated s, 15 cycles %.2f h\n",
-             n, r, s, w, w / s, 5.1 * w / s / 3600 }'
+    sleep 1  # let the stamping reader finish
+    if [ "$rc" -ne 124 ]; then
+      echo "boxdem stopped with rc $rc before the slice ended (expected 124, the timeout):"
+      tail -5 "$out.err"
+      exit 1
+    fi
+    # Lines: "<epoch> loading   cycle  1/15  t   0.120 s  dt ...", t from the start of loading.
+    rate=$(awk '$2 == "loading" { for (i = 3; i < NF; ++i) if ($i == "t") t = $(i + 1);
+                                   if (!n++) { w0 = $1; t0 = t } w1 = $1; t1 = t }
+                END { if (n < 10 || t1 <= t0) print "nan"; else printf "%.6f", (t1 - t0) / (w1 - w0) }' \
+           "$out.err")
+    if [ "$rate" = nan ]; then
+      echo "  $scheme repeat $r: under 10 s of loading in the slice; raise SLICE_S"
+      exit 1
+    fi
+    RATE[$scheme.$r]=$rate
+    awk -v s="$rate" -v n="$scheme" -v r="$r" 'BEGIN {
+      printf "  %s repeat %d: loading at %.0f wall s per simulated s, 15 cycles %.2f h\n",
+             n, r, 1 / s, 5.1 / s / 3600 }'
   done
 done
 
 median() { sort -g | awk '{a[NR] = $1} END { print (NR % 2 ? a[(NR + 1) / 2] : 0.5 * (a[NR / 2] + a[NR / 2 + 1])) }'; }
 for scheme in exact scaled; do
-  m=$(for r in $(seq 1 "$REPEATS"); do echo "${REACHED[$scheme.$r]}"; done | median)
-  REACHED[$scheme]=$m
-  awk -v s="$m" -v w="$SLICE_S" -v n="$scheme" -v th="$THREADS" 'BEGIN {
-    printf "%s (median, %d threads): %.4f s simulated per %d s: %.0f s per simulated s, 15 cycles %.2f h\n",
-           n, th, s, w, w / s, 5.1 * w / s / 3600 }'
+  m=$(for r in $(seq 1 "$REPEATS"); do echo "${RATE[$scheme.$r]}"; done | median)
+  RATE[$scheme]=$m
+  awk -v s="$m" -v n="$scheme" -v th="$THREADS" 'BEGIN {
+    printf "%s (median, %d threads): %.0f wall s per simulated s of loading, 15 cycles %.2f h\n",
+           n, th, 1 / s, 5.1 / s / 3600 }'
 done
-awk -v a="${REACHED[exact]}" -v b="${REACHED[scaled]}" 'BEGIN {
+awk -v a="${RATE[exact]}" -v b="${RATE[scaled]}" 'BEGIN {
   printf "scaled / exact simulated time per wall second: %.2fx\n", b / a }'

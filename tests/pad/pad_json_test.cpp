@@ -60,7 +60,9 @@ TEST(PadJson, RoundTrip) {
   p.ballast_contact = BallastPadContact::kHertzBallast;
   p.sleeper_bond = SleeperBond::kParallel;
   p.layers = 4;
+  p.rotational_inertia_scale = 3.0;
   const PadSpec q = pad_spec_from_json(to_json(p));
+  EXPECT_EQ(q.rotational_inertia_scale, 3.0);
   EXPECT_EQ(q.stiffness.linear_kn_N_per_m, p.stiffness.linear_kn_N_per_m);
   EXPECT_EQ(q.stiffness.parallel_bond_ks_Pa_per_m, p.stiffness.parallel_bond_ks_Pa_per_m);
   EXPECT_EQ(q.layers, 4);
@@ -72,6 +74,7 @@ TEST(PadJson, RoundTrip) {
 TEST(PadJson, ErrorsNameTheField) {
   EXPECT_EQ(pointer_of(json{{"stiffness", 1.0}}), "/pad/stiffness");
   EXPECT_EQ(pointer_of(json{{"layers", 0}}), "/pad/layers");
+  EXPECT_EQ(pointer_of(json{{"rotational_inertia_scale", 0.5}}), "/pad/rotational_inertia_scale");
   EXPECT_EQ(pointer_of(json{{"layers", 2.5}}), "/pad/layers");
   EXPECT_EQ(pointer_of(json{{"linear_stiffness_N_per_m", -1.0}}), "/pad/linear_stiffness_N_per_m");
   EXPECT_EQ(pointer_of(json{{"linear_stiffness_N_per_m", "soft"}}),

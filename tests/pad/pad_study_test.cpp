@@ -93,6 +93,8 @@ TEST(PadInertiaScaling, PadTestModulusIsUnchanged) {
   std::printf("pad-test modulus: exact %.5f, inertia x4 %.5f N/mm^3; min dt %.3g / %.3g s\n",
               exact.modulus_N_per_mm3, scaled.modulus_N_per_mm3, exact.dt_min_s, scaled.dt_min_s);
   EXPECT_NEAR(scaled.modulus_N_per_mm3 / exact.modulus_N_per_mm3, 1.0, 0.01);
+  // The scale reached the spheres: their rotation no longer sets the step.
+  EXPECT_GT(scaled.dt_min_s, 1.2 * exact.dt_min_s);
 }
 
 TEST(PadInertiaScaling, OneStoneImpactIsUnchangedWithALargerStep) {
@@ -116,9 +118,10 @@ TEST(PadInertiaScaling, OneStoneImpactIsUnchangedWithALargerStep) {
   EXPECT_NEAR(scaled.peak_sleeper_force_N / exact.peak_sleeper_force_N, 1.0, 0.01);
   EXPECT_NEAR(scaled.max_indentation_m / exact.max_indentation_m, 1.0, 0.01);
   EXPECT_LT((scaled.final_velocity_m_s - exact.final_velocity_m_s).norm(), 0.01 * s.speed_m_per_s);
-  // The spin the oblique hit gives the stone, within 1 % of what its speed over its size gives.
-  const double spin_scale = s.speed_m_per_s / (0.5 * s.sieve_size_m);
-  EXPECT_LT((scaled.final_spin_rad_s - exact.final_spin_rad_s).norm(), 0.01 * spin_scale);
+  // The oblique hit sets the stone spinning (17 rad/s here); the scheme leaves the spin alone.
+  ASSERT_GT(exact.final_spin_rad_s.norm(), 1.0);
+  EXPECT_LT((scaled.final_spin_rad_s - exact.final_spin_rad_s).norm(),
+            0.01 * exact.final_spin_rad_s.norm());
   EXPECT_GT(scaled.dt_mean_s, 1.2 * exact.dt_mean_s);
 }
 

@@ -137,12 +137,14 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   // The pad reports its compression and the largest overlap of its contacts.
   EXPECT_GT(soft.summary.at("run").at("pad_spheres").get<int>(), 1000);
   EXPECT_GT(soft.summary.at("run").at("pad_peak_compression_mm").get<double>(), 0.05);
-  // The lattice figure is a subset of the any-contact one; "collapsed" is about the lattice.
+  // "Collapsed" is about the lattice's own overlap; the interface has its own warning.
   const json& run = soft.summary.at("run");
   const double any = run.at("pad_peak_overlap_ratio").get<double>();
   const double lattice = run.at("pad_peak_lattice_overlap_ratio").get<double>();
   EXPECT_GT(lattice, 0.0);
-  EXPECT_LE(lattice, any);
+  // The exact scheme by default, as the pad was built; no pad, no scale.
+  EXPECT_EQ(run.at("pad_rotational_inertia_scale"), json(1.0));
+  EXPECT_TRUE(none.summary.at("run").at("pad_rotational_inertia_scale").is_null());
   EXPECT_EQ(run.at("pad_lattice_collapsed").get<bool>(), lattice > 0.5);
   const auto warned = [&](const std::string& prefix) {
     for (const auto& w : soft.summary.at("warnings"))

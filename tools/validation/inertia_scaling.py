@@ -30,7 +30,9 @@ T95 = {1: 6.314, 2: 2.920, 3: 2.353, 4: 2.132, 5: 2.015, 6: 1.943, 7: 1.895, 8: 
 
 
 def t95(dof):
-    return T95.get(dof, 1.645 + 1.0 / max(dof, 1))  # beyond 30: close to the normal's
+    # Beyond 30 degrees of freedom: the normal quantile plus the first term of the t expansion,
+    # z + (z^3 + z) / (4 dof) = 1.645 + 1.52 / dof (1.694 at 31; exact 1.696).
+    return T95.get(dof, 1.645 + 1.52 / dof)
 
 
 def seeds_from(text):
@@ -56,10 +58,15 @@ def one_seed(args, seed):
     d = os.path.join(args.out, f"seed{seed}")
     os.makedirs(d, exist_ok=True)
     bed = os.path.join(d, "bed.h5")
-    if not os.path.exists(bed):
-        spec = os.path.join(d, "bed.json")
+    bed_spec = {"preset": args.preset, "seed": seed}
+    spec = os.path.join(d, "bed.json")
+    stale = True
+    if os.path.exists(bed) and os.path.exists(spec):
+        with open(spec) as f:
+            stale = json.load(f) != bed_spec
+    if stale:  # no bed yet, or one made for another preset: make it (again)
         with open(spec, "w") as f:
-            json.dump({"preset": args.preset, "seed": seed}, f)
+            json.dump(bed_spec, f)
         run([args.boxdem, "prepare", spec, "-o", bed, "--threads", "1", "--quiet"],
             os.path.join(d, "prepare.err"))
     result = {"seed": seed}
@@ -132,6 +139,10 @@ def verdict(rows, key, carried_only=False):
         return out
     exact_mean, exact_sd = mean_sd([e for e, _ in pairs])
     diff_mean, diff_sd = mean_sd([s - e for e, s in pairs])
+    if not exact_sd > 0.0:
+        out["pass"] = False
+        out["why"] = "the exact runs do not vary across beds: no seed-to-seed scale to compare with"
+        return out
     half = t95(n - 1) * diff_sd / math.sqrt(n)
     lo, hi = diff_mean - half, diff_mean + half
     bound = 0.5 * exact_sd

@@ -422,6 +422,9 @@ def main():
                                   "stiffness_kN_per_mm_sd": float(np.std(k, ddof=1)) if len(k) > 1 else None,
                                   "peak_over_target": [p / t for p, t in zip(peak, target)],
                                   "stiffness_undefined_runs": undefined, "valid_runs": nvalid,
+                                  # Results written before d02a829 set this flag from any pad contact
+                                  # (stones and sleeper face included); later ones from the lattice's
+                                  # own overlap (pad_peak_lattice_overlap_ratio > 0.5).
                                   "pad_lattice_collapsed": [r["summary"].get("run", {}).get("pad_lattice_collapsed") for r in rs],
                                   "wall_time_s": wt, "n": len(st)}
     numbers["magnitudes"] = mag
