@@ -102,7 +102,9 @@ void BoxTest::setup(const std::filesystem::path& sample_file) {
   }
 
   // Lower the sleeper (and pad) onto the bed: the gap to the highest ballast pebble under its
-  // footprint closes, so seating starts in contact, the same way with and without a pad.
+  // footprint closes, so seating starts in contact, the same way with and without a pad. A pad
+  // thicker than the envelope the sample trimmed (the reduced presets scale the envelope, not the
+  // pad's spheres) would start inside the top stones; then the sleeper rises instead.
   const Pebbles& pb = world_.pebbles();
   double top = -std::numeric_limits<double>::infinity();
   for (std::size_t p = 0; p < pb.size(); ++p) {
@@ -112,7 +114,7 @@ void BoxTest::setup(const std::filesystem::path& sample_file) {
     top = std::max(top, x.z() + pb.radius[p]);
   }
   const double bottom_now = g.sleeper_bottom_z() - hang;
-  const double drop = std::isfinite(top) ? std::max(0.0, bottom_now - top) : 0.0;
+  const double drop = std::isfinite(top) ? bottom_now - top : 0.0;
   world_.walls()[sleeper_].position.z() -= drop;
   if (pad_group_ >= 0) {
     for (std::size_t b = 0; b < world_.bodies().size(); ++b) {
