@@ -82,8 +82,7 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
               {"pad_lattice_collapsed", record.pad_lattice_collapsed},
               // What the pad was built with (null without a pad), not the spec's echo.
               {"pad_rotational_inertia_scale",
-               record.pad.is_object() ? json(record.pad.value("rotational_inertia_scale", 1.0))
-                                      : json(nullptr)},
+               record.pad.is_object() ? record.pad.at("rotational_inertia_scale") : json(nullptr)},
               {"broken_bonds_total", record.breaks.size()},
               {"code_version", version_string()}};
   return {{"cycles", cycles}, {"run", run}, {"warnings", record.warnings}};

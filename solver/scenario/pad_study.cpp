@@ -55,7 +55,7 @@ double depth_at(const IndentationResult& r, double force) {
 // A patch of pad bonded under a fixed rigid platen (the sleeper) and one bubble-packed ballast
 // stone lying on its flat side (principal frame: z is the short axis) under the patch's centre,
 // its highest point 0.2 mm below the pad; no gravity, the pad's local damping. Shared by the
-// indentation and the impact, whose specs name the same fields.
+// indentation and the impact.
 struct StoneUnderPad {
   World world;
   std::uint32_t sleeper = 0, body = 0, first_pebble = 0, end_pebble = 0;
@@ -63,8 +63,7 @@ struct StoneUnderPad {
   Vec3 start = Vec3::Zero();
 };
 
-template <class Spec>
-StoneUnderPad stone_under_pad(const Spec& spec, std::uint8_t body_flags) {
+StoneUnderPad stone_under_pad(const StoneUnderPadSpec& spec, std::uint8_t body_flags) {
   validate_pad_spec(spec.pad);
   const auto mesh = geometry::library_shape(spec.stone);
   if (!mesh) throw SpecError("/stone", "unknown library shape '" + spec.stone + "'");

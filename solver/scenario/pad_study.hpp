@@ -19,7 +19,9 @@
 
 namespace boxdem::scenario {
 
-struct IndentationSpec {
+// A patch of pad under a rigid platen and one library stone beneath it: what the indentation and
+// the impact share.
+struct StoneUnderPadSpec {
   PadSpec pad = pad_preset("soft");
   int patch_columns = 26;  // 85 x 72 mm: wider than the stone's footprint plus the pad's spread
   int patch_rows = 26;
@@ -30,6 +32,9 @@ struct IndentationSpec {
   double shear_modulus_Pa = 28e9;  // the ballast's (paper Table 1)
   double poisson = 0.25;
   double friction = 0.5;
+};
+
+struct IndentationSpec : StoneUnderPadSpec {
   double max_force_N = 800.0;  // about 40 kN shared by the ~50 clumps under the sleeper
   double speed_m_per_s = 0.1;
   int curve_points = 100;
@@ -85,17 +90,7 @@ std::vector<BallastContactStudyRow> ballast_contact_study(const BallastContactSt
 // pad spheres turn), under the pad's local damping and no gravity, for `duration_s`. What a
 // scheme that changes the pad's dynamics must leave alone: the peak force on the sleeper, the
 // deepest indentation, and the stone's velocity and spin afterwards.
-struct ImpactSpec {
-  PadSpec pad = pad_preset("soft");
-  int patch_columns = 26;
-  int patch_rows = 26;
-  std::string stone = "ballast-01";
-  double sieve_size_m = 0.040;
-  int pebbles = 41;
-  double density_kg_per_m3 = 2960.0;
-  double shear_modulus_Pa = 28e9;
-  double poisson = 0.25;
-  double friction = 0.5;
+struct ImpactSpec : StoneUnderPadSpec {
   double speed_m_per_s = 0.5;  // the servo's sleeper moves at up to 0.25 m/s
   double angle_deg = 30.0;
   double duration_s = 0.02;

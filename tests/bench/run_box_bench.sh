@@ -10,8 +10,8 @@
 # BED.h5 is a prepared paper-scale bed (`boxdem prepare`), so that both schemes load the same
 # stones. Each repeat runs, interleaved, the exact and the scaled scheme for SLICE_S wall seconds
 # each (a SIGTERM then writes a checkpoint and stops the run). The rate is taken from the
-# time-stamped progress lines of the loading phase only (seating, about 90 s of a paper-scale
-# soft-pad slice on 2 threads, runs at a larger step). Printed per run: wall seconds per
+# time-stamped progress lines of the loading phase only (seating, about the first 3 min of a
+# paper-scale soft-pad slice on 2 threads, runs at a larger step). Printed per run: wall seconds per
 # simulated second of loading and the 15-cycle projection (5.1 s simulated); then medians and the
 # ratio of the medians, with `uptime` logged at each run (the machine is shared and noisy, so
 # only ratios within one invocation mean much). A slice covers the first part of cycle 1 only;
