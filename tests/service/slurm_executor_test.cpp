@@ -64,7 +64,12 @@ TEST_F(SlurmExecutorTest, AKilledBatchJobIsResumedByANewAttemptWithTheSameSummar
             std::string::npos)
       << resumed["attempts"][0].dump();
   EXPECT_EQ(resumed["attempts"].back()["resumed_from"], resumed["attempts"][0]["id"]);
-  const auto record = exit_record(resumed, resumed["attempts"].size() - 1);
+  // The wrapper writes its exit record after its report reached the server (the record says
+  // whether it did), so the job can read as succeeded a moment before the record exists.
+  const size_t last = resumed["attempts"].size() - 1;
+  ASSERT_TRUE(wait_until([&] { return exit_record(resumed, last).has_value(); }, 30))
+      << "no exit record from the resuming attempt";
+  const auto record = exit_record(resumed, last);
   ASSERT_TRUE(record);
   EXPECT_EQ(record->outcome, "succeeded");
   EXPECT_TRUE(record->reported);
