@@ -25,3 +25,6 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(model/world.cpp PROPERTIES COMPILE_OPTIONS
     "--param=large-function-growth=1000;--param=inline-unit-growth=200")
 endif()
+# The batched pad-bond kernel needs sqrt without errno to vectorise; errno is all the flag drops
+# (the results are the same IEEE square roots).
+set_source_files_properties(laws/bond_batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")

@@ -7,6 +7,7 @@
 
 #include "solver/dynamics/rotation.hpp"
 #include "solver/dynamics/stability.hpp"
+#include "solver/laws/bond_batch.hpp"
 
 namespace boxdem {
 
@@ -280,6 +281,102 @@ void World::rebuild_bond_index() {
   bonds_.pending.resize(n);
   bonds_.pending_pb.resize(n);
   bond_index_dirty_ = false;
+  bond_batches_dirty_ = true;
+}
+
+bool World::batchable_bond(std::size_t i) const {
+  if (bonds_.to_wall[i]) return false;
+  const BondKind& k = bond_kinds_[bonds_.kind[i]];
+  const auto unbreakable = [](double strength) { return strength >= kUnbreakable; };
+  const laws::ContactBondState& cb = bonds_.cb[i];
+  const laws::ParallelBondState& pb = bonds_.pb[i];
+  return k.contact_bond && k.parallel_bond && unbreakable(k.cb.tensile_strength_N) &&
+         unbreakable(k.cb.shear_strength_N) && unbreakable(k.pb.tensile_strength_Pa) &&
+         unbreakable(k.pb.shear_strength_Pa) && cb.bonded && !pb.broken && cb.normal == pb.normal &&
+         cb.normal.squaredNorm() > 0.0;
+}
+
+void World::rebuild_bond_batches() {
+  batch_bonds_.clear();
+  single_bonds_.clear();
+  for (std::size_t i = 0; i < bonds_.size(); ++i) {
+    (batchable_bond(i) ? batch_bonds_ : single_bonds_).push_back(static_cast<std::uint32_t>(i));
+  }
+  bond_batches_dirty_ = false;
+}
+
+template <class OneBond>
+void World::compute_bond_batch(std::size_t batch, bool with_stiffness, const OneBond& one_bond) {
+  constexpr int W = laws::kBondBatch;
+  const std::size_t begin = batch * W;
+  const int count = static_cast<int>(std::min<std::size_t>(W, batch_bonds_.size() - begin));
+  laws::PadBondBatch b;
+  b.n = count;
+  const auto put = [](double(&v)[3][W], int l, const Vec3& x) {
+    v[0][l] = x.x();
+    v[1][l] = x.y();
+    v[2][l] = x.z();
+  };
+  const auto get = [](const double(&v)[3][W], int l) { return Vec3(v[0][l], v[1][l], v[2][l]); };
+  for (int l = 0; l < count; ++l) {
+    const std::uint32_t i = batch_bonds_[begin + l];
+    const std::uint32_t pa = bonds_.a[i], pb = bonds_.b[i];
+    const std::uint32_t ba = pebbles_.body[pa], bb = pebbles_.body[pb];
+    put(b.xa, l, pebbles_.x[pa]);
+    put(b.xb, l, pebbles_.x[pb]);
+    b.ra[l] = pebbles_.radius[pa];
+    b.rb[l] = pebbles_.radius[pb];
+    put(b.com_a, l, bodies_.x[ba]);
+    put(b.com_b, l, bodies_.x[bb]);
+    put(b.va, l, bodies_.v[ba]);
+    put(b.vb, l, bodies_.v[bb]);
+    put(b.wa, l, bodies_.omega[ba]);
+    put(b.wb, l, bodies_.omega[bb]);
+    const BondKind& kind = bond_kinds_[bonds_.kind[i]];
+    const laws::ParallelBondSection& sec = bonds_.section[i];
+    b.k_linear[l] = kind.cb.linear.kn_N_per_m;
+    b.kn_cb[l] = kind.cb.kn_N_per_m;
+    b.ks_cb[l] = kind.cb.ks_N_per_m;
+    b.kn_pb[l] = kind.pb.kn_Pa_per_m * sec.area_m2;
+    b.ks_pb[l] = kind.pb.ks_Pa_per_m * sec.area_m2;
+    b.k_bend[l] = kind.pb.kn_Pa_per_m * sec.inertia_m4;
+    b.k_twist[l] = kind.pb.ks_Pa_per_m * sec.polar_m4;
+    const laws::ContactBondState& cb = bonds_.cb[i];
+    const laws::ParallelBondState& ps = bonds_.pb[i];
+    put(b.normal, l, cb.normal);
+    put(b.cb_fs, l, cb.fs_N);
+    b.pb_fn[l] = ps.fn_N;
+    put(b.pb_fs, l, ps.fs_N);
+    b.pb_mt[l] = ps.mt_Nm;
+    put(b.pb_mb, l, ps.mb_Nm);
+  }
+  laws::pad_bond_batch_step(b, dt_);
+  for (int l = 0; l < count; ++l) {
+    const std::uint32_t i = batch_bonds_[begin + l];
+    if (!(b.one_plus_c[l] > laws::kPadBatchFlipLimit)) {
+      one_bond(i);  // a normal reversed within the step: the one-bond carry's special case
+      continue;
+    }
+    bonds_.failed[i] = 0;
+    const Vec3 n = get(b.normal, l);
+    laws::ContactBondState& cb = bonds_.cb[i];
+    cb.normal = n;
+    cb.fs_N = get(b.cb_fs, l);
+    laws::ParallelBondState& ps = bonds_.pb[i];
+    ps.normal = n;
+    ps.fn_N = b.pb_fn[l];
+    ps.fs_N = get(b.pb_fs, l);
+    ps.mt_Nm = b.pb_mt[l];
+    ps.mb_Nm = get(b.pb_mb, l);
+    bonds_.force[i] = get(b.force_a, l);
+    bonds_.torque_a[i] = get(b.torque_a, l);
+    bonds_.torque_b[i] = get(b.torque_b, l);
+    if (with_stiffness) {
+      bonds_.point[i] = get(b.point, l);
+      bonds_.stiffness[i] = b.k_lin[l];
+      bonds_.rot_stiffness[i] = b.k_rot[l];
+    }
+  }
 }
 
 void World::compute_bonds(bool with_stiffness) {
@@ -295,9 +392,7 @@ void World::compute_bonds(bool with_stiffness) {
   // the event slots are written only on a failure. Resetting a mode byte inside two ~100-byte
   // slots of every bond, and scanning them again, touched two more cache lines a bond a step.
   if (bonds_.failed.size() != bonds_.size()) bonds_.failed.assign(bonds_.size(), 0);
-#pragma omp parallel for schedule(dynamic, 1024) if (n > kParallelMin)
-  for (std::int64_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
+  const auto one_bond = [&](std::size_t i) {
     bonds_.failed[i] = 0;
     const bool cb_on = bonds_.cb[i].bonded;
     const bool pb_on = !bonds_.pb[i].broken;
@@ -306,7 +401,7 @@ void World::compute_bonds(bool with_stiffness) {
       bonds_.torque_a[i].setZero();
       bonds_.torque_b[i].setZero();
       bonds_.stiffness[i] = bonds_.rot_stiffness[i] = bonds_.energy[i] = 0.0;
-      continue;
+      return;
     }
     const BondKind& kind = bond_kinds_[bonds_.kind[i]];
     const std::uint32_t pa = bonds_.a[i];
@@ -406,6 +501,27 @@ void World::compute_bonds(bool with_stiffness) {
       bonds_.rot_stiffness[i] = k_rot;
     }
     if (track) bonds_.energy[i] = energy;
+  };
+
+  // The pad's pairs go through the batched kernel, the rest (wall bonds, breakable bonds, all of
+  // them when energies are booked) one at a time. Each bond writes only its own slots, so the
+  // split and the threads' chunks do not change any number.
+  if (bond_batches_dirty_) rebuild_bond_batches();
+  const bool batched = settings_.batch_pad_bonds && !track;
+  const auto n_single = static_cast<std::int64_t>(batched ? single_bonds_.size() : bonds_.size());
+  const auto n_batches = static_cast<std::int64_t>(
+      batched ? (batch_bonds_.size() + laws::kBondBatch - 1) / laws::kBondBatch : 0);
+#pragma omp parallel if (n > kParallelMin)
+  {
+#pragma omp for schedule(dynamic, 128) nowait
+    for (std::int64_t bi = 0; bi < n_batches; ++bi) {
+      compute_bond_batch(static_cast<std::size_t>(bi), with_stiffness, one_bond);
+    }
+#pragma omp for schedule(dynamic, 1024)
+    for (std::int64_t ii = 0; ii < n_single; ++ii) {
+      one_bond(batched ? single_bonds_[static_cast<std::size_t>(ii)]
+                       : static_cast<std::size_t>(ii));
+    }
   }
 
   // Failures in bond order, so the event list is the same on any thread count.

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "solver/contact/broad_phase.hpp"
@@ -78,6 +79,20 @@ struct Wall {
   int contacts = 0;            // active contacts, last step
 };
 
+// An infinite plane through (0, 0, z) facing `normal` (a platen, a sleeper face).
+inline Wall plane_wall(std::string name, double z, const Vec3& normal, std::uint16_t material) {
+  Wall w;
+  w.name = std::move(name);
+  Facet f;
+  f.kind = Facet::Kind::kPlane;
+  f.origin = Vec3::Zero();
+  f.normal = normal;
+  w.facets.push_back(f);
+  w.position = Vec3(0, 0, z);
+  w.material = material;
+  return w;
+}
+
 struct ClosestPoint {
   double distance = 0.0;  // >= 0 for rectangles edges; signed for planes and rectangle faces
   Vec3 point = Vec3::Zero();
@@ -138,6 +153,9 @@ struct WorldSettings {
   double skin = -1.0;    // neighbour-list skin [m]; < 0: 0.25 * smallest pebble radius
   TimeStepSettings dt;
   bool track_energy = false;
+  // The pad's pairs (unbreakable contact + parallel bond) through the batched kernel
+  // (laws/bond_batch.hpp); off, every bond takes the one-bond path. Same numbers to rounding.
+  bool batch_pad_bonds = true;
 };
 
 // A contact between two pebbles of different bodies, or between a pebble and a wall, as of the
@@ -291,6 +309,10 @@ class World {
   // with_stiffness: also store each bond's stiffnesses and contact point for the time-step
   // estimate's gather (gather_body<true>); other steps need the point of wall bonds only.
   void compute_bonds(bool with_stiffness);
+  bool batchable_bond(std::size_t i) const;
+  void rebuild_bond_batches();
+  template <class OneBond>
+  void compute_bond_batch(std::size_t batch, bool with_stiffness, const OneBond& one_bond);
   void rebuild_bond_index();
   template <bool kStiffness>
   void gather_body(std::size_t b);
@@ -363,6 +385,9 @@ class World {
   std::vector<BondKind> bond_kinds_;
   std::vector<BondEvent> bond_events_;
   bool bond_index_dirty_ = true;
+  // Derived from the bonds, not checkpointed: the pad's pairs for the batched kernel, the rest.
+  bool bond_batches_dirty_ = true;
+  std::vector<std::uint32_t> batch_bonds_, single_bonds_;
   std::vector<std::uint32_t> bond_entry_begin_;  // CSR per pebble: entry = 2 * bond + side
   std::vector<std::uint32_t> bond_entries_;
   // CSR of contact entries per pebble: entry = 2 * pair index + side (0: a, 1: b).

@@ -268,6 +268,7 @@ void World::load_state(const std::string& bytes) {
   bond_index_dirty_ = r.get<bool>();
   bond_entry_begin_ = r.get_vector<std::uint32_t>();
   bond_entries_ = r.get_vector<std::uint32_t>();
+  bond_batches_dirty_ = true;
 
   r.expect("TIME");
   time_ = r.get<double>();

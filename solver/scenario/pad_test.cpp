@@ -68,19 +68,6 @@ Material ballast_material() {
   return m;
 }
 
-Wall plane_wall(const char* name, double z, const Vec3& normal, std::uint16_t material) {
-  Wall w;
-  w.name = name;
-  Facet f;
-  f.kind = Facet::Kind::kPlane;
-  f.origin = Vec3::Zero();
-  f.normal = normal;
-  w.facets.push_back(f);
-  w.position = Vec3(0, 0, z);
-  w.material = material;
-  return w;
-}
-
 // The test's world: platens, the pad between them, and what the measurement needs to know.
 struct Rig {
   World world;

@@ -5,9 +5,11 @@
 // the bond kernel, the per-sphere gather and the integration of the light pad spheres.
 //
 //   bench_pad [--steps 2000] [--warmup 200] [--threads T] [--pad soft|hard] [--fraction F]
+//             [--batch 1|0]
 //
 // --fraction F < 1 keeps that fraction of the face (in x): a pad whose bonds fit in cache shows
-// how much of the full pad's cost is memory traffic.
+// how much of the full pad's cost is memory traffic. --batch 0 sends every bond through the
+// one-bond kernels (WorldSettings::batch_pad_bonds off), the baseline of the batched kernel.
 // Prints spheres, bonds, the step (fixed after the warm-up's estimate), microseconds per step,
 // nanoseconds per bond-step (wall clock and CPU time of all threads), and a checksum of the
 // platen force so that two builds can be checked to compute the same thing.
@@ -33,18 +35,6 @@ double cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-boxdem::Wall plane(const char* name, double z, const Vec3& normal, std::uint16_t material) {
-  boxdem::Wall w;
-  w.name = name;
-  boxdem::Facet f;
-  f.kind = boxdem::Facet::Kind::kPlane;
-  f.normal = normal;
-  w.facets.push_back(f);
-  w.position = Vec3(0, 0, z);
-  w.material = material;
-  return w;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -52,6 +42,7 @@ int main(int argc, char** argv) {
   int threads = 1;
   std::string pad_name = "soft";
   double fraction = 1.0;
+  bool batch = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--steps") {
@@ -62,6 +53,8 @@ int main(int argc, char** argv) {
       threads = std::atoi(v.c_str());
     } else if (a == "--fraction") {
       fraction = std::atof(v.c_str());
+    } else if (a == "--batch") {
+      batch = std::atoi(v.c_str()) != 0;
     } else if (a == "--pad") {
       pad_name = v;
     } else {
@@ -74,6 +67,7 @@ int main(int argc, char** argv) {
   boxdem::World w;
   w.settings().gravity = Vec3(0, 0, -10.0);
   w.settings().damping = 0.7;
+  w.settings().batch_pad_bonds = batch;
   boxdem::Material platen;
   platen.name = "platen";
   platen.density_kg_per_m3 = 2500.0;
@@ -86,9 +80,10 @@ int main(int argc, char** argv) {
   const double top = 0.1;
   const boxdem::scenario::PadLattice lattice = boxdem::scenario::hcp_pad_lattice(
       0.0, fraction * g.sleeper_x_m, 0.0, g.sleeper_y_m, top - spec.sphere_radius_m, spec);
-  const std::uint32_t sleeper = w.add_wall(plane("sleeper", top, -Vec3::UnitZ(), platen_id));
+  const std::uint32_t sleeper =
+      w.add_wall(boxdem::plane_wall("sleeper", top, -Vec3::UnitZ(), platen_id));
   const std::uint32_t lower =
-      w.add_wall(plane("platen", top - lattice.thickness_m, Vec3::UnitZ(), platen_id));
+      w.add_wall(boxdem::plane_wall("platen", top - lattice.thickness_m, Vec3::UnitZ(), platen_id));
   const boxdem::scenario::PadInfo info =
       boxdem::scenario::attach_pad(w, lattice, spec, sleeper, std::nullopt);
   // About a tenth of the pad's thickness over the run: loaded, far from collapse.
@@ -109,9 +104,9 @@ int main(int argc, char** argv) {
   const double cpu_s = cpu_seconds() - c0;
   const double bond_steps = static_cast<double>(w.bonds()) * static_cast<double>(steps);
   std::printf(
-      "pad %s  threads %d  spheres %u  bonds %zu  dt %.3e s  steps %ld\n"
+      "pad %s  batch %d  threads %d  spheres %u  bonds %zu  dt %.3e s  steps %ld\n"
       "  %.1f us/step  %.1f ns/bond-step (wall)  %.1f ns/bond-step (cpu)  checksum %.17g\n",
-      pad_name.c_str(), threads, info.sphere_count, w.bonds(), w.dt(), steps, 1e6 * wall_s / steps,
-      1e9 * wall_s / bond_steps, 1e9 * cpu_s / bond_steps, checksum);
+      pad_name.c_str(), batch ? 1 : 0, threads, info.sphere_count, w.bonds(), w.dt(), steps,
+      1e6 * wall_s / steps, 1e9 * wall_s / bond_steps, 1e9 * cpu_s / bond_steps, checksum);
   return 0;
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The validation campaign of issue 10 (docs/validation.md), end to end:
-#   start `boxdem serve` + one `boxdem worker --threads 1`, submit campaign A (pads none/soft/hard x
+#   start `boxdem serve` + WORKERS `boxdem worker --threads THREADS`, submit campaign A (pads none/soft/hard x
 #   SEEDS_A, then pads none/soft x SEEDS_A2) and campaign B (asperity breakage, pads BREAKAGE_PADS
 #   x SEEDS_B) through POST /v1/campaigns,
 #   poll until both are finished, download every job's HDF5 result, summary and job record, stop the
@@ -15,7 +15,8 @@
 #   DATA [/tmp/valdata]  OUT [/tmp/valresults]  PRESET [tiny]  CYCLES [1]
 #   SEEDS_A [1,2,3,4]  SEEDS_A2 [5,6,7] (none/soft only; empty: none)  SEEDS_A3 [5,6] (hard only)  SEEDS_B [1,2,3,4,5,6,7,8]
 #   BREAKAGE_PADS [none] ("none soft" adds the soft pad: ~50 min per tiny run on one core)
-#   THREADS [1]
+#   THREADS [1]  WORKERS [1] (workers draining the queue side by side; a job's numbers do not
+#   depend on which worker or how many threads ran it)
 # The 2026-12-13 run in docs/validation.md used the defaults (CYCLES=1 and no soft pad in B: see
 # the note there on why).
 set -euo pipefail
@@ -34,6 +35,7 @@ SEEDS_A3=${SEEDS_A3-5,6}
 SEEDS_B=${SEEDS_B:-1,2,3,4,5,6,7,8}
 BREAKAGE_PADS=${BREAKAGE_PADS:-none}
 THREADS=${THREADS:-1}
+WORKERS=${WORKERS:-1}
 B=http://127.0.0.1:$PORT
 mkdir -p "$OUT" "$DATA"
 
@@ -91,7 +93,9 @@ if [[ $mode == all ]]; then
   trap stop_service EXIT
   "$BOXDEM" serve --port "$PORT" --data "$DATA" > "$OUT/serve.log" 2>&1 & pids+=($!)
   for _ in $(seq 50); do curl -sf "$B/v1/health" > /dev/null && break; sleep 0.2; done
-  "$BOXDEM" worker --data "$DATA" --threads "$THREADS" > "$OUT/worker.log" 2>&1 & pids+=($!)
+  for w in $(seq "$WORKERS"); do
+    "$BOXDEM" worker --data "$DATA" --threads "$THREADS" > "$OUT/worker$w.log" 2>&1 & pids+=($!)
+  done
   rm -f "$OUT/A.id" "$OUT/B.id"
   submit A "{\"name\": \"validation A: pads\", \"base\": {\"preset\": \"$PRESET\", \"cycles\": $CYCLES},
              \"variants\": {\"none\": {\"pad\": \"none\"}, \"soft\": {\"pad\": \"soft\"}, \"hard\": {\"pad\": \"hard\"}},

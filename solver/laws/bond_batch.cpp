@@ -1,0 +1,118 @@
+// The batched pad-bond step (see bond_batch.hpp). Each line mirrors the one-bond code it stands
+// for: World::compute_bonds for the pair's set-up, contact_frame.hpp for the relative motion and
+// the carry, contact_bond.hpp and parallel_bond.hpp for the laws.
+#include "solver/laws/bond_batch.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace boxdem::laws {
+
+namespace {
+
+struct V {
+  double x, y, z;
+};
+inline V operator+(V a, V b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline V operator-(V a, V b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline V operator-(V a) {
+  return {-a.x, -a.y, -a.z};
+}
+inline V operator*(V a, double s) {
+  return {a.x * s, a.y * s, a.z * s};
+}
+inline V operator*(double s, V a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+inline double dot(V a, V b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline V cross(V a, V b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline V load(const double (&v)[3][kBondBatch], int l) {
+  return {v[0][l], v[1][l], v[2][l]};
+}
+inline void store(double (&v)[3][kBondBatch], int l, V a) {
+  v[0][l] = a.x;
+  v[1][l] = a.y;
+  v[2][l] = a.z;
+}
+
+}  // namespace
+
+// Two builds of the same source: the baseline (SSE2, two lanes an instruction) and AVX2 (four),
+// chosen at load time by the CPU. Neither contracts or reassociates (see bond_batch.hpp).
+__attribute__((target_clones("avx2", "default"))) void pad_bond_batch_step(PadBondBatch& b,
+                                                                           double dt_s) {
+  const int n = b.n;
+  for (int l = 0; l < n; ++l) {
+    const V xa = load(b.xa, l), xb = load(b.xb, l);
+    const V d = xb - xa;
+    const double dist = std::sqrt(dot(d, d));
+    const V nrm = d * (1.0 / dist);
+    const double overlap = b.ra[l] + b.rb[l] - dist;
+    const V c = xa + nrm * (b.ra[l] - 0.5 * overlap);
+    const V wa = load(b.wa, l), wb = load(b.wb, l);
+    const V vel_b = load(b.vb, l) + cross(wb, c - load(b.com_b, l));
+    const V vel_a = load(b.va, l) + cross(wa, c - load(b.com_a, l));
+    // relative_motion
+    const V du = (vel_b - vel_a) * dt_s;
+    const double du_n = dot(nrm, du);
+    const V du_s = du - du_n * nrm;
+    const V dtheta = (wb - wa) * dt_s;
+    const double dtheta_t = dot(nrm, dtheta);
+    const V dtheta_b = dtheta - dtheta_t * nrm;
+    const double twirl = 0.5 * dot(nrm, wa + wb) * dt_s;
+    // carry_from_stored / PlaneCarry, for a stored normal that is set and not flipped (the
+    // caller checks one_plus_c afterwards and redoes a lane that fails with the one-bond path).
+    const V n_old = load(b.normal, l);
+    const V k = cross(n_old, nrm);
+    const double cc = dot(n_old, nrm);
+    const double one_plus_c = 1.0 + cc;
+    b.one_plus_c[l] = one_plus_c;
+    const double inv_one_plus_c = 1.0 / one_plus_c;
+    const double t = 0.5 * twirl;
+    const double inv = 1.0 / (1.0 + t * t);
+    const double twirl_cos = (1.0 - t * t) * inv;
+    const double twirl_sin = 2.0 * t * inv;
+    const auto carry = [&](V v) {
+      V tilted = cc * v + cross(k, v) + k * (dot(k, v) * inv_one_plus_c);
+      tilted = tilted - nrm * dot(nrm, tilted);
+      return twirl_cos * tilted + twirl_sin * cross(nrm, tilted);
+    };
+    // contact_bond_step, bonded and unbreakable
+    const V cb_fs = carry(load(b.cb_fs, l)) - b.ks_cb[l] * du_s;
+    // k_linear max(d, 0) + k_cb min(d, 0) is one of its two terms plus an exact zero: the same
+    // number as the active spring times d.
+    const double kn_cb_active = overlap >= 0.0 ? b.k_linear[l] : b.kn_cb[l];
+    const double fn_cb = kn_cb_active * overlap;
+    const V f_cb = -(fn_cb * nrm + cb_fs);
+    // parallel_bond_step, intact and unbreakable
+    const double pb_fn = b.pb_fn[l] + b.kn_pb[l] * du_n;
+    const V pb_fs = carry(load(b.pb_fs, l)) - b.ks_pb[l] * du_s;
+    const double pb_mt = b.pb_mt[l] - b.k_twist[l] * dtheta_t;
+    const V pb_mb = carry(load(b.pb_mb, l)) - b.k_bend[l] * dtheta_b;
+    const V f = f_cb + (pb_fn * nrm - pb_fs);
+    const V m = -(pb_mt * nrm + pb_mb);
+
+    store(b.normal, l, nrm);
+    store(b.cb_fs, l, cb_fs);
+    b.pb_fn[l] = pb_fn;
+    store(b.pb_fs, l, pb_fs);
+    b.pb_mt[l] = pb_mt;
+    store(b.pb_mb, l, pb_mb);
+    store(b.force_a, l, f);
+    store(b.torque_a, l, cross(c - xa, f) + m);
+    store(b.torque_b, l, cross(c - xb, -f) - m);
+    store(b.point, l, c);
+    b.k_lin[l] = (kn_cb_active + b.ks_cb[l]) + (b.kn_pb[l] + b.ks_pb[l]);
+    b.k_rot[l] = b.k_bend[l] + b.k_twist[l];
+  }
+}
+
+}  // namespace boxdem::laws

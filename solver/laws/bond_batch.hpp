@@ -1,0 +1,60 @@
+// The pad's bonds, several at a time. A pad pair carries a contact bond (contact_bond.hpp) and a
+// parallel bond (parallel_bond.hpp), both unbreakable, updated together since bonding and so
+// across one stored plane. The general kernels, one bond at a time on Eigen's 3-vectors, leave
+// most of the vector units idle and spill to the stack: the bond loop was 60 % of a paper-scale
+// soft-pad step and compute-bound (the same cost per bond whether the pad fits in cache or not).
+// Here the same arithmetic runs on lanes of kBondBatch bonds, component by component, which the
+// compiler turns into packed instructions across bonds.
+//
+// The result is each law's, in the same order of operations as the one-bond kernels and the
+// engine's set-up of the pair (contact point, relative motion, carry of the plane), so it agrees
+// with them to rounding; the test checks it against them on random pairs. Packed and scalar IEEE
+// arithmetic round alike, and contraction is off (CMakeLists.txt), so every instruction set that
+// runs this gives the same bits.
+//
+// Only what a pad pair needs: both bonds intact and unbreakable (no failure checks, no events),
+// pebble to pebble, with a stored normal, no strain energies (the engine takes the one-bond path
+// when it books energies).
+#pragma once
+
+namespace boxdem::laws {
+
+inline constexpr int kBondBatch = 8;
+
+// Lanes 0 .. n-1 are used. Vectors are stored component-major: v[axis][lane].
+struct PadBondBatch {
+  int n = 0;
+  // The pair: pebble centres and radii, each side's body centre of mass, velocity and spin.
+  double xa[3][kBondBatch], xb[3][kBondBatch];
+  double ra[kBondBatch], rb[kBondBatch];
+  double com_a[3][kBondBatch], com_b[3][kBondBatch];
+  double va[3][kBondBatch], vb[3][kBondBatch];
+  double wa[3][kBondBatch], wb[3][kBondBatch];
+  // The bond kind's stiffnesses: the linear compression spring and the contact bond's normal and
+  // shear springs [N/m]; the parallel bond's k_n A, k_s A [N/m] and k_n I, k_s J [Nm/rad].
+  double k_linear[kBondBatch], kn_cb[kBondBatch], ks_cb[kBondBatch];
+  double kn_pb[kBondBatch], ks_pb[kBondBatch], k_bend[kBondBatch], k_twist[kBondBatch];
+  // State, read and written: the stored plane's normal (both bonds'), the contact bond's shear
+  // force, the parallel bond's normal force (tension positive), shear force, twisting and bending
+  // moments, with the laws' sign conventions.
+  double normal[3][kBondBatch];
+  double cb_fs[3][kBondBatch];
+  double pb_fn[kBondBatch], pb_fs[3][kBondBatch], pb_mt[kBondBatch], pb_mb[3][kBondBatch];
+  // Out: force on a (b gets the opposite), torques about each pebble's centre, contact point,
+  // and the summed translational and rotational stiffnesses for the time-step estimate.
+  double force_a[3][kBondBatch], torque_a[3][kBondBatch], torque_b[3][kBondBatch];
+  double point[3][kBondBatch];
+  double k_lin[kBondBatch], k_rot[kBondBatch];
+  // 1 + cos of the angle the normal turned through this step. A lane at or below
+  // kPadBatchFlipLimit (a normal reversed within a step, which the one-bond carry handles apart)
+  // or whose stored normal was unset must be redone by the one-bond path: its outputs here are
+  // not valid.
+  double one_plus_c[kBondBatch];
+};
+
+inline constexpr double kPadBatchFlipLimit = 1e-12;  // PlaneCarry's tilt threshold
+
+// One step of lanes 0 .. b.n-1 with time step dt_s.
+void pad_bond_batch_step(PadBondBatch& b, double dt_s);
+
+}  // namespace boxdem::laws

@@ -1,0 +1,230 @@
+// The batched pad-bond kernel (solver/laws/bond_batch.hpp) against the one-bond laws it stands
+// for: on random pad pairs (loaded, moving, spinning, with a stored plane a little off the current
+// normal) every output and every state word equals what contact_bond_step + parallel_bond_step
+// give with the engine's set-up of the pair; a batch shorter than the lane count leaves the
+// unused lanes alone; and a normal reversed within the step is flagged for the one-bond path.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "solver/laws/bond_batch.hpp"
+#include "solver/laws/contact_bond.hpp"
+#include "solver/laws/parallel_bond.hpp"
+
+namespace boxdem::laws {
+namespace {
+
+constexpr double kR = 1.65e-3;  // the paper's pad sphere
+constexpr double kDt = 7.5e-6;
+
+struct Pair {
+  Vec3 xa, xb, com_a, com_b, va, vb, wa, wb;
+  double ra = kR, rb = kR;
+  ContactBondState cb;
+  ParallelBondState pb;
+};
+
+ContactBondParams cb_params() {
+  ContactBondParams p;
+  p.linear.kn_N_per_m = 500.1;  // paper Table 3
+  p.linear.ks_N_per_m = 500.1;
+  p.linear.friction = 0.5;
+  p.kn_N_per_m = 731.0;  // unlike the linear spring, so that a mixed-up side shows
+  p.ks_N_per_m = 412.0;
+  return p;
+}
+
+ParallelBondParams pb_params() {
+  ParallelBondParams p;
+  p.kn_Pa_per_m = 4.6e10;
+  p.ks_Pa_per_m = 3.1e10;
+  return p;
+}
+
+Vec3 random_unit(std::mt19937_64& rng) {
+  std::normal_distribution<double> g;
+  return Vec3(g(rng), g(rng), g(rng)).normalized();
+}
+
+Pair random_pair(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Pair p;
+  const Vec3 n = random_unit(rng);
+  p.xa = Vec3(u(rng), u(rng), u(rng)) * 0.1;
+  // Pebbles overlapping by up to 2 % of a radius or apart by as much: both bond springs act.
+  p.xb = p.xa + n * (2 * kR * (1.0 + 0.02 * u(rng)));
+  p.com_a = p.xa + Vec3(u(rng), u(rng), u(rng)) * 1e-4;  // a pebble off its body's centre
+  p.com_b = p.xb;
+  p.va = Vec3(u(rng), u(rng), u(rng)) * 0.05;
+  p.vb = Vec3(u(rng), u(rng), u(rng)) * 0.05;
+  p.wa = Vec3(u(rng), u(rng), u(rng)) * 30.0;
+  p.wb = Vec3(u(rng), u(rng), u(rng)) * 30.0;
+  // The plane stored a step ago, turned by up to ~1e-3 rad, carrying loads in it.
+  const Vec3 stored = (n + random_unit(rng) * 1e-3).normalized();
+  const auto in_plane = [&](double scale) {
+    const Vec3 v = random_unit(rng) * scale;
+    return Vec3(v - stored * stored.dot(v));
+  };
+  p.cb = make_contact_bond(stored);
+  p.cb.fs_N = in_plane(0.3);
+  p.pb = make_parallel_bond(stored);
+  p.pb.fn_N = 0.5 * u(rng);
+  p.pb.fs_N = in_plane(0.4);
+  p.pb.mt_Nm = 1e-4 * u(rng);
+  p.pb.mb_Nm = in_plane(2e-4);
+  return p;
+}
+
+struct OneBond {
+  ContactBondState cb;
+  ParallelBondState pb;
+  Vec3 force_a, torque_a, torque_b, point;
+  double k_lin = 0.0, k_rot = 0.0;
+};
+
+// What World::compute_bonds does for a pebble-pebble pair with both bonds intact.
+OneBond one_bond(const Pair& p, const ContactBondParams& cp, const ParallelBondParams& pp,
+                 const ParallelBondSection& sec) {
+  const Vec3 d = p.xb - p.xa;
+  const double dist = d.norm();
+  const Vec3 n = d * (1.0 / dist);
+  const double overlap = p.ra + p.rb - dist;
+  const Vec3 c = p.xa + n * (p.ra - 0.5 * overlap);
+  ContactKinematics kin;
+  kin.normal = n;
+  kin.rel_velocity_m_s = (p.vb + p.wb.cross(c - p.com_b)) - (p.va + p.wa.cross(c - p.com_a));
+  kin.omega_a_rad_s = p.wa;
+  kin.omega_b_rad_s = p.wb;
+  const RelativeMotion m = relative_motion(kin, kDt);
+  const PlaneCarry carry = carry_from_stored(p.cb.normal, n, m.twirl_rad);
+  const ContactBondResult rc = contact_bond_step(cp, p.cb, n, overlap, m, carry);
+  const ParallelBondResult rp = parallel_bond_step(pp, sec, p.pb, n, m, carry);
+  OneBond o;
+  o.cb = rc.state;
+  o.pb = rp.state;
+  o.force_a = rc.force_on_a_N + rp.force_on_a_N;
+  const Vec3 moment = rp.moment_on_a_Nm;
+  o.torque_a = (c - p.xa).cross(o.force_a) + moment;
+  o.torque_b = (c - p.xb).cross(-o.force_a) - moment;
+  o.point = c;
+  o.k_lin = (rc.kn_N_per_m + rc.ks_N_per_m) + (rp.kn_N_per_m + rp.ks_N_per_m);
+  o.k_rot = rp.kbend_Nm_per_rad + rp.ktwist_Nm_per_rad;
+  return o;
+}
+
+void put(double (&v)[3][kBondBatch], int l, const Vec3& x) {
+  for (int k = 0; k < 3; ++k) v[k][l] = x[k];
+}
+Vec3 get(const double (&v)[3][kBondBatch], int l) {
+  return Vec3(v[0][l], v[1][l], v[2][l]);
+}
+
+void load(PadBondBatch& b, int l, const Pair& p, const ContactBondParams& cp,
+          const ParallelBondParams& pp, const ParallelBondSection& sec) {
+  put(b.xa, l, p.xa);
+  put(b.xb, l, p.xb);
+  b.ra[l] = p.ra;
+  b.rb[l] = p.rb;
+  put(b.com_a, l, p.com_a);
+  put(b.com_b, l, p.com_b);
+  put(b.va, l, p.va);
+  put(b.vb, l, p.vb);
+  put(b.wa, l, p.wa);
+  put(b.wb, l, p.wb);
+  b.k_linear[l] = cp.linear.kn_N_per_m;
+  b.kn_cb[l] = cp.kn_N_per_m;
+  b.ks_cb[l] = cp.ks_N_per_m;
+  b.kn_pb[l] = pp.kn_Pa_per_m * sec.area_m2;
+  b.ks_pb[l] = pp.ks_Pa_per_m * sec.area_m2;
+  b.k_bend[l] = pp.kn_Pa_per_m * sec.inertia_m4;
+  b.k_twist[l] = pp.ks_Pa_per_m * sec.polar_m4;
+  put(b.normal, l, p.cb.normal);
+  put(b.cb_fs, l, p.cb.fs_N);
+  b.pb_fn[l] = p.pb.fn_N;
+  put(b.pb_fs, l, p.pb.fs_N);
+  b.pb_mt[l] = p.pb.mt_Nm;
+  put(b.pb_mb, l, p.pb.mb_Nm);
+}
+
+// Equal to a few units in the last place of the vector's size (the kernel follows the one-bond
+// code's order of operations, so in practice the bits agree).
+void expect_same(const Vec3& batch, const Vec3& one, const char* what, int lane) {
+  const double scale = std::max(one.norm(), 1e-300);
+  EXPECT_LE((batch - one).norm(), 1e-14 * scale)
+      << what << " lane " << lane << ": " << batch.transpose() << " vs " << one.transpose();
+}
+
+class BondBatch : public ::testing::Test {
+ protected:
+  const ContactBondParams cp = cb_params();
+  const ParallelBondParams pp = pb_params();
+  const ParallelBondSection sec = parallel_bond_section(pp, kR, kR);
+};
+
+TEST_F(BondBatch, MatchesTheOneBondLawsOnRandomPairs) {
+  std::mt19937_64 rng(7);
+  int compressed = 0, stretched = 0;
+  for (int round = 0; round < 50; ++round) {
+    PadBondBatch b;
+    b.n = kBondBatch;
+    Pair pairs[kBondBatch];
+    for (int l = 0; l < kBondBatch; ++l) {
+      pairs[l] = random_pair(rng);
+      load(b, l, pairs[l], cp, pp, sec);
+    }
+    pad_bond_batch_step(b, kDt);
+    for (int l = 0; l < kBondBatch; ++l) {
+      const OneBond o = one_bond(pairs[l], cp, pp, sec);
+      const double overlap = 2 * kR - (pairs[l].xb - pairs[l].xa).norm();
+      (overlap >= 0.0 ? compressed : stretched) += 1;
+      EXPECT_GT(b.one_plus_c[l], kPadBatchFlipLimit);
+      expect_same(get(b.normal, l), o.cb.normal, "normal", l);
+      expect_same(get(b.normal, l), o.pb.normal, "normal (parallel bond)", l);
+      expect_same(get(b.cb_fs, l), o.cb.fs_N, "contact bond shear", l);
+      EXPECT_NEAR(b.pb_fn[l], o.pb.fn_N, 1e-14 * std::abs(o.pb.fn_N));
+      expect_same(get(b.pb_fs, l), o.pb.fs_N, "parallel bond shear", l);
+      EXPECT_NEAR(b.pb_mt[l], o.pb.mt_Nm, 1e-14 * std::abs(o.pb.mt_Nm));
+      expect_same(get(b.pb_mb, l), o.pb.mb_Nm, "bending moment", l);
+      expect_same(get(b.force_a, l), o.force_a, "force", l);
+      expect_same(get(b.torque_a, l), o.torque_a, "torque a", l);
+      expect_same(get(b.torque_b, l), o.torque_b, "torque b", l);
+      expect_same(get(b.point, l), o.point, "contact point", l);
+      EXPECT_DOUBLE_EQ(b.k_lin[l], o.k_lin);
+      EXPECT_DOUBLE_EQ(b.k_rot[l], o.k_rot);
+    }
+  }
+  // Both sides of the contact bond's kink were exercised.
+  EXPECT_GT(compressed, 50);
+  EXPECT_GT(stretched, 50);
+}
+
+TEST_F(BondBatch, AShortBatchLeavesTheUnusedLanesAlone) {
+  std::mt19937_64 rng(11);
+  PadBondBatch b;
+  for (int l = 0; l < kBondBatch; ++l) load(b, l, random_pair(rng), cp, pp, sec);
+  for (int l = 0; l < kBondBatch; ++l) b.force_a[0][l] = b.pb_fn[l] = -123.0;
+  b.n = 5;
+  pad_bond_batch_step(b, kDt);
+  for (int l = 0; l < 5; ++l) EXPECT_NE(b.force_a[0][l], -123.0);
+  for (int l = 5; l < kBondBatch; ++l) {
+    EXPECT_EQ(b.force_a[0][l], -123.0) << l;
+    EXPECT_EQ(b.pb_fn[l], -123.0) << l;
+  }
+}
+
+TEST_F(BondBatch, AReversedNormalIsFlaggedForTheOneBondPath) {
+  std::mt19937_64 rng(13);
+  PadBondBatch b;
+  b.n = 2;
+  Pair flipped = random_pair(rng);
+  const Vec3 n = (flipped.xb - flipped.xa).normalized();
+  flipped.cb.normal = flipped.pb.normal = -n;
+  load(b, 0, random_pair(rng), cp, pp, sec);
+  load(b, 1, flipped, cp, pp, sec);
+  pad_bond_batch_step(b, kDt);
+  EXPECT_GT(b.one_plus_c[0], kPadBatchFlipLimit);
+  EXPECT_FALSE(b.one_plus_c[1] > kPadBatchFlipLimit);
+}
+
+}  // namespace
+}  // namespace boxdem::laws
