@@ -105,8 +105,12 @@ def paired(runs, a, b, fn, only_valid=False):
     seeds = sorted(set(runs.get(a, {})) & set(runs.get(b, {})))
     if only_valid:
         seeds = [s for s in seeds if valid(runs[a][s]) and valid(runs[b][s])]
+    # A seed where either run has no value (K undefined: the sleeper did not rise while
+    # unloading) drops out of the pair, and is listed.
+    undefined = [s for s in seeds if not (np.isfinite(fn(runs[a][s])) and np.isfinite(fn(runs[b][s])))]
+    seeds = [s for s in seeds if s not in undefined]
     d = np.array([fn(runs[a][s]) - fn(runs[b][s]) for s in seeds])
-    out = {"seeds": seeds, "diffs": d.tolist(), "n": len(d),
+    out = {"seeds": seeds, "diffs": d.tolist(), "n": len(d), "seeds_undefined": undefined,
            "a": [fn(runs[a][s]) for s in seeds], "b": [fn(runs[b][s]) for s in seeds]}
     if len(d) >= 1:
         out["mean"] = float(d.mean())
@@ -344,9 +348,14 @@ def main():
     # Paired comparisons and verdicts
     L = lambda n: (lambda r: last(r, n))  # noqa: E731
     nbr = lambda r: float(len(np.asarray((r["breakage"] or {}).get("zone", []))))  # noqa: E731
+    G = lambda r: (last(r, "permanent_settlement_mm") - float(r["summary"]["cycles"][0]["permanent_settlement_mm"])  # noqa: E731
+                   if len(r["summary"]["cycles"]) > 1 else float("nan"))
     rows = [
         ("A pad reduces permanent settlement (soft)", A, "soft", "none", L("permanent_settlement_mm"), -1, "mm"),
         ("A pad reduces permanent settlement (hard)", A, "hard", "none", L("permanent_settlement_mm"), -1, "mm"),
+        # "more as cycles go on": what the run settled after its first cycle
+        ("A pad reduces settlement more as cycles go on (soft): settlement after cycle 1", A, "soft", "none", G, -1, "mm"),
+        ("A pad reduces settlement more as cycles go on (hard): settlement after cycle 1", A, "hard", "none", G, -1, "mm"),
         ("A pad lowers trackbed stiffness (soft)", A, "soft", "none", L("stiffness_kN_per_mm"), -1, "kN/mm"),
         ("A pad lowers trackbed stiffness (hard)", A, "hard", "none", L("stiffness_kN_per_mm"), -1, "kN/mm"),
         ("Softer pad: less settlement than hard", A, "soft", "hard", L("permanent_settlement_mm"), -1, "mm"),
@@ -415,11 +424,14 @@ def main():
             peak = [max(per_cycle(r, "peak_force_kN")) for r in rs]
             target = [float(np.max(r["obs"]["target_force"])) / 1e3 for r in rs]
             nvalid = sum(1 for r in rs if valid(r))
-            undefined = sum(1 for r in rs if np.any(per_cycle(r, "resilient_displacement_mm") <= 0))
+            undefined = sum(1 for r in rs if np.any(per_cycle(r, "resilient_displacement_mm") <= 0)
+                            or np.any(np.isnan(per_cycle(r, "stiffness_kN_per_mm"))))
+            kd = [x for x in k if np.isfinite(x)]  # runs whose last K is defined
             mag[f"{camp}/{v}"] = {"settlement_mm_mean": float(np.mean(st)),
                                   "settlement_mm_sd": float(np.std(st, ddof=1)) if len(st) > 1 else None,
-                                  "stiffness_kN_per_mm_mean": float(np.mean(k)),
-                                  "stiffness_kN_per_mm_sd": float(np.std(k, ddof=1)) if len(k) > 1 else None,
+                                  "stiffness_kN_per_mm_mean": float(np.mean(kd)) if kd else None,
+                                  "stiffness_kN_per_mm_sd": float(np.std(kd, ddof=1)) if len(kd) > 1 else None,
+                                  "stiffness_defined_runs": len(kd),
                                   "peak_over_target": [p / t for p, t in zip(peak, target)],
                                   "stiffness_undefined_runs": undefined, "valid_runs": nvalid,
                                   # Results written before d02a829 set this flag from any pad contact
@@ -429,13 +441,13 @@ def main():
                                   "wall_time_s": wt, "n": len(st)}
     numbers["magnitudes"] = mag
     md.append("")
-    md.append("| campaign/pad | n | settlement after last cycle (mm) | stiffness (kN/mm) | runs with resilient displacement <= 0 (K undefined, reported 0) | achieved peak / target peak | valid runs | pad lattice collapsed | wall time per run (s) |")
+    md.append("| campaign/pad | n | settlement after last cycle (mm) | stiffness (kN/mm) | runs with resilient displacement <= 0 in some cycle | achieved peak / target peak | valid runs | pad lattice collapsed | wall time per run (s) |")
     md.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for key, m in mag.items():
         wt = ", ".join(f"{x:.0f}" for x in m["wall_time_s"] if x is not None)
         pr = ", ".join(f"{x:.2f}" for x in m["peak_over_target"])
         md.append(f"| {key} | {m['n']} | {fmt(m['settlement_mm_mean'])} ± {fmt(m['settlement_mm_sd'])} | "
-                  f"{fmt(m['stiffness_kN_per_mm_mean'])} ± {fmt(m['stiffness_kN_per_mm_sd'])} | "
+                  f"{fmt(m['stiffness_kN_per_mm_mean'])} ± {fmt(m['stiffness_kN_per_mm_sd'])} (n={m['stiffness_defined_runs']}) | "
                   f"{m['stiffness_undefined_runs']} | {pr} | {m['valid_runs']} | "
                   f"{sum(1 for x in m['pad_lattice_collapsed'] if x)} of {m['n']} | {wt} |")
     with open(os.path.join(tables, "numbers.json"), "w") as f:
