@@ -90,13 +90,15 @@ def per_cycle(run, name):
 
 
 def valid(run):
-    """The servo reached >= 95 % of the target peak in every cycle and every resilient
-    displacement is > 0 (so K is defined); otherwise the sleeper was still sinking at the servo's
-    speed limit and settlement and K describe the servo, not the bed."""
+    """The servo reached >= 95 % of the target peak in every cycle and the last cycle's resilient
+    displacement is > 0 (so its K is defined); otherwise the sleeper was still sinking at the
+    servo's speed limit, or still sinking while unloading, and settlement and K describe the
+    servo or a bed giving way, not the bed's response. An undefined K in an earlier cycle (the
+    first load of a loose bed, as in every smoke run without a pad) does not count against it."""
     target = float(np.max(run["obs"]["target_force"])) / 1e3
     peaks = per_cycle(run, "peak_force_kN")
     res = per_cycle(run, "resilient_displacement_mm")
-    return bool(np.all(peaks >= 0.95 * target) and np.all(res > 0))
+    return bool(np.all(peaks >= 0.95 * target) and res[-1] > 0)
 
 
 def paired(runs, a, b, fn, only_valid=False):
