@@ -7,8 +7,10 @@
 // compiler turns into packed instructions across bonds.
 //
 // The result is each law's, in the same order of operations as the one-bond kernels and the
-// engine's set-up of the pair (contact point, relative motion, carry of the plane), so it agrees
-// with them to rounding; the test checks it against them on random pairs. Packed and scalar IEEE
+// engine's set-up of the pair (contact point, relative motion, carry of the plane), so it gives
+// the same values (the one-bond path starts its force and moment sums at +0, so a component that
+// is -0.0 here is +0.0 there); the tests check it against them on random pairs and in a squeezed
+// pad. Packed and scalar IEEE
 // arithmetic round alike, and contraction is off (CMakeLists.txt), so every instruction set that
 // runs this gives the same bits.
 //
@@ -47,12 +49,14 @@ struct PadBondBatch {
   double k_lin[kBondBatch], k_rot[kBondBatch];
   // 1 + cos of the angle the normal turned through this step. A lane at or below
   // kPadBatchFlipLimit (a normal reversed within a step, which the one-bond carry handles apart)
-  // or whose stored normal was unset must be redone by the one-bond path: its outputs here are
-  // not valid.
+  // must be redone by the one-bond path: its outputs here are not valid. A lane whose stored
+  // normal is unset (zero) must not be passed at all (World::batchable_bond refuses such bonds):
+  // nothing flags it, and its carried history would come out as zero.
   double one_plus_c[kBondBatch];
 };
 
-inline constexpr double kPadBatchFlipLimit = 1e-12;  // PlaneCarry's tilt threshold
+// PlaneCarry's tilt threshold (contact_frame.hpp), restated: the two must stay equal.
+inline constexpr double kPadBatchFlipLimit = 1e-12;
 
 // One step of lanes 0 .. b.n-1 with time step dt_s.
 void pad_bond_batch_step(PadBondBatch& b, double dt_s);
