@@ -18,6 +18,7 @@
 // pebble to pebble, with a stored normal, no strain energies (the engine takes the one-bond path
 // when it books energies).
 #pragma once
+#include "solver/laws/contact_frame.hpp"
 
 namespace boxdem::laws {
 
@@ -55,8 +56,7 @@ struct PadBondBatch {
   double one_plus_c[kBondBatch];
 };
 
-// PlaneCarry's tilt threshold (contact_frame.hpp), restated: the two must stay equal.
-inline constexpr double kPadBatchFlipLimit = 1e-12;
+inline constexpr double kPadBatchFlipLimit = kPlaneFlipLimit;  // PlaneCarry's (contact_frame.hpp)
 
 // One step of lanes 0 .. b.n-1 with time step dt_s.
 void pad_bond_batch_step(PadBondBatch& b, double dt_s);

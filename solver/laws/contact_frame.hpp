@@ -60,6 +60,10 @@ BOXDEM_ALWAYS_INLINE RelativeMotion relative_motion(const ContactKinematics& k, 
 // over millions of steps (a change of |v| of order rounding^2).
 // The carry of one step, set up once and applied to every vector a law keeps in the plane (a
 // parallel bond carries its shear force and its bending moment).
+// 1 + cos of the angle the normal turned through a step, at or below which the plane carry has no
+// tilt (a normal reversed within one step, which no physical step does).
+inline constexpr double kPlaneFlipLimit = 1e-12;
+
 class PlaneCarry {
  public:
   // The divisions are done here, once per step, because the carry is applied two or three times
@@ -70,7 +74,7 @@ class PlaneCarry {
     const double one_plus_c = 1.0 + c_;
     // 1 + c -> 0 means the normal flipped within one step, which no physical step does; there the
     // rotation is undefined and a projection is the least surprising answer.
-    tilt_ = one_plus_c > 1e-12;
+    tilt_ = one_plus_c > kPlaneFlipLimit;
     inv_one_plus_c_ = tilt_ ? 1.0 / one_plus_c : 0.0;
     const double t = 0.5 * twirl_rad;
     const double inv = 1.0 / (1.0 + t * t);

@@ -441,8 +441,10 @@ void World::compute_bonds(bool with_stiffness) {
     // A pad pair has both parts; they see the same motion and, having been updated together since
     // bonding, the same stored normal, so the motion and the plane carry are set up once.
     const laws::RelativeMotion motion = laws::relative_motion(kin, dt);
-    const Vec3& cb_normal = bonds_.cb[i].normal;
-    const Vec3& pb_normal = bonds_.pb[i].normal;
+    // Copies: the contact bond's update overwrites its stored normal before the parallel bond
+    // compares against it, and a reference then never matched, building a second carry.
+    const Vec3 cb_normal = bonds_.cb[i].normal;
+    const Vec3 pb_normal = bonds_.pb[i].normal;
     const laws::PlaneCarry carry =
         laws::carry_from_stored(cb_on ? cb_normal : pb_normal, nrm, motion.twirl_rad);
     Vec3 f = Vec3::Zero(), m = Vec3::Zero();
