@@ -592,6 +592,8 @@ std::size_t World::remove_bodies(const std::function<bool(std::uint32_t)>& remov
   if (removed == 0) return 0;
 
   // The maps are monotone, so the remapped pair lists stay sorted and keep their history.
+  // Every per-pair field moves with its pair: compute_pebble_contacts relies on an inactive
+  // pair holding zeros, and the contact views read the rest before the next step.
   PairStore pp;
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const auto a = new_pebble[pairs_.a[k]], b = new_pebble[pairs_.b[k]];
@@ -600,13 +602,13 @@ std::size_t World::remove_bodies(const std::function<bool(std::uint32_t)>& remov
     pp.b.push_back(b);
     pp.shear.push_back(pairs_.shear[k]);
     pp.fn.push_back(pairs_.fn[k]);
+    pp.force.push_back(pairs_.force[k]);
+    pp.point.push_back(pairs_.point[k]);
+    pp.stiffness.push_back(pairs_.stiffness[k]);
+    pp.overlap.push_back(pairs_.overlap[k]);
+    pp.slip.push_back(pairs_.slip[k]);
+    pp.active.push_back(pairs_.active[k]);
   }
-  const std::size_t npp = pp.a.size();
-  std::vector<Vec3> shear = std::move(pp.shear);
-  std::vector<double> fn = std::move(pp.fn);
-  pp.resize(npp);
-  pp.shear = std::move(shear);
-  pp.fn = std::move(fn);
   pairs_ = std::move(pp);
 
   WallStore wp;
@@ -617,13 +619,14 @@ std::size_t World::remove_bodies(const std::function<bool(std::uint32_t)>& remov
     wp.wall.push_back(wall_pairs_.wall[k]);
     wp.shear.push_back(wall_pairs_.shear[k]);
     wp.fn.push_back(wall_pairs_.fn[k]);
+    wp.force.push_back(wall_pairs_.force[k]);
+    wp.point.push_back(wall_pairs_.point[k]);
+    wp.normal.push_back(wall_pairs_.normal[k]);
+    wp.stiffness.push_back(wall_pairs_.stiffness[k]);
+    wp.overlap.push_back(wall_pairs_.overlap[k]);
+    wp.slip.push_back(wall_pairs_.slip[k]);
+    wp.active.push_back(wall_pairs_.active[k]);
   }
-  const std::size_t nwp = wp.pebble.size();
-  shear = std::move(wp.shear);
-  fn = std::move(wp.fn);
-  wp.resize(nwp);
-  wp.shear = std::move(shear);
-  wp.fn = std::move(fn);
   wall_pairs_ = std::move(wp);
 
   BondStore nbs;
@@ -740,6 +743,7 @@ void World::rebuild_neighbours() {
       if (o < pairs_.size() && contact::pair_key(pairs_.a[o], pairs_.b[o]) == key) {
         fresh.shear[k] = pairs_.shear[o];
         fresh.fn[k] = pairs_.fn[o];
+        fresh.active[k] = pairs_.active[o];
       }
     }
   }
@@ -842,11 +846,15 @@ void World::compute_pebble_contacts() {
     const double dist2 = d.squaredNorm();
     const PairModel& model = table_.get(pm[i], pm[j]);
     if (dist2 >= rsum * rsum || model.model == ContactModel::kNone) {
-      pairs_.active[k] = 0;
-      pairs_.shear[k].setZero();
-      pairs_.fn[k] = 0.0;
-      pairs_.stiffness[k] = 0.0;
-      pairs_.slip[k] = 0.0;
+      // Most candidate pairs touch nothing and stay that way: a pair already inactive holds
+      // zeros (see PairStore::active), and writing them again would dirty five cache lines.
+      if (pairs_.active[k]) {
+        pairs_.active[k] = 0;
+        pairs_.shear[k].setZero();
+        pairs_.fn[k] = 0.0;
+        pairs_.stiffness[k] = 0.0;
+        pairs_.slip[k] = 0.0;
+      }
       continue;
     }
     const double dist = std::sqrt(dist2);

@@ -341,6 +341,9 @@ class World {
     std::vector<double> stiffness;  // k_n + k_s, for the time step
     std::vector<double> overlap;
     std::vector<double> slip;  // slip energy of this step
+    // 0: not touching; shear, fn, stiffness and slip are then zero (the pair loop relies on it
+    // and skips rewriting them) and force, point and overlap are stale, read by nobody. Merges
+    // and remaps carry it with the history.
     std::vector<std::uint8_t> active;
     void resize(std::size_t n);
     std::size_t size() const { return a.size(); }

@@ -214,6 +214,14 @@ void World::load_state(const std::string& bytes) {
   pairs_.overlap = r.get_vector<double>();
   pairs_.slip = r.get_vector<double>();
   pairs_.active = r.get_vector<std::uint8_t>();
+  // compute_pebble_contacts leaves an inactive pair's zeros alone, so an inactive pair must hold
+  // none. States written before that rule (a bed saved right after its trim) kept the history of
+  // live contacts on inactive pairs: marking them active hands them to the next step as before.
+  for (std::size_t k = 0; k < pairs_.active.size() && k < pairs_.fn.size(); ++k) {
+    if (!pairs_.active[k] && (pairs_.fn[k] != 0.0 || !pairs_.shear[k].isZero(0.0))) {
+      pairs_.active[k] = 1;
+    }
+  }
   r.expect("WPAR");
   wall_pairs_.pebble = r.get_vector<std::uint32_t>();
   wall_pairs_.wall = r.get_vector<std::uint32_t>();

@@ -16,8 +16,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <iostream>
@@ -168,11 +170,30 @@ int run(const std::string& in_path, int steps, int warmup, int threads) {
   const double cpu = cpu_seconds() - c0;
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double n = static_cast<double>(w.bodies().size());
+  // FNV-1a over the bits of every position and velocity: two builds (or thread counts) that print
+  // the same hash computed the same trajectory, bit for bit.
+  std::uint64_t hash = 1469598103934665603ull;
+  const auto mix = [&hash](const boxdem::Vec3& v) {
+    for (int c = 0; c < 3; ++c) {
+      std::uint64_t bits = 0;
+      std::memcpy(&bits, &v[c], sizeof bits);
+      for (int byte = 0; byte < 8; ++byte) {
+        hash ^= (bits >> (8 * byte)) & 0xffu;
+        hash *= 1099511628211ull;
+      }
+    }
+  };
+  for (std::size_t b = 0; b < w.bodies().size(); ++b) {
+    mix(w.bodies().x[b]);
+    mix(w.bodies().v[b]);
+  }
   std::printf(
       "boxdem spheres=%zu threads=%d steps=%d seconds=%.4f sphere_steps_per_s=%.4e "
-      "cpu_seconds=%.4f sphere_steps_per_cpu_s=%.4e contacts=%zu rebuilds=%llu\n",
+      "cpu_seconds=%.4f sphere_steps_per_cpu_s=%.4e contacts=%zu rebuilds=%llu "
+      "state_hash=%016llx\n",
       w.bodies().size(), omp_get_max_threads(), steps, secs, n * steps / secs, cpu, n * steps / cpu,
-      w.active_contacts(), static_cast<unsigned long long>(w.neighbour_rebuilds() - rebuilds0));
+      w.active_contacts(), static_cast<unsigned long long>(w.neighbour_rebuilds() - rebuilds0),
+      static_cast<unsigned long long>(hash));
   return 0;
 }
 
