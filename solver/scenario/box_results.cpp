@@ -54,6 +54,9 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
         {"pad_compression_mm", 1e3 * c.pad_compression_m},
         {"pad_max_overlap_ratio", c.pad_max_overlap_ratio},
         {"pad_lattice_overlap_ratio", c.pad_lattice_overlap_ratio},
+        {"sleeper_ballast_contacts_max_load", c.sleeper_ballast_contacts_max},
+        {"sleeper_ballast_force_kN", 1e-3 * c.sleeper_ballast_force_N},
+        {"sleeper_ballast_load_fraction", c.sleeper_ballast_load_fraction()},
     };
     // Each asperity hangs by one bond and pad bonds never break, so broken bonds are broken
     // asperities in the breakage model.
@@ -157,6 +160,12 @@ void write_results(const std::filesystem::path& file, const spec::JobSpec& spec,
             "1");
   cyc.write("pad_lattice_overlap_ratio",
             column(c, [](auto& r) { return r.pad_lattice_overlap_ratio; }), "1");
+  cyc.write("sleeper_ballast_contacts_max_load",
+            column(c, [](auto& r) { return double(r.sleeper_ballast_contacts_max); }), "1");
+  cyc.write("sleeper_ballast_force", column(c, [](auto& r) { return r.sleeper_ballast_force_N; }),
+            "N");
+  cyc.write("sleeper_ballast_load_fraction",
+            column(c, [](auto& r) { return r.sleeper_ballast_load_fraction(); }), "1");
 
   io::XdmfSeries xdmf;
   for (const Snapshot& snap : record.snapshots) {

@@ -33,6 +33,9 @@ constexpr double kServoMaxSpeed = 1.0;
 // The servo bound: RMS tracking error per cycle below 2 % of F_max - F_min.
 constexpr double kTrackingBound = 0.02;
 constexpr int kStiffnessEvery = 20;  // steps between stiffness estimates
+// Past a quarter of the peak load on stones that touch the sleeper through the pad, the pad no
+// longer sets the interface's stiffness (measured: 44-86 % in smoke and paper pad runs).
+constexpr double kPadBypassBound = 0.25;
 
 double wall_normal(const Wall& w, int axis, double sign) {
   return sign * w.force[axis];
@@ -188,6 +191,18 @@ void BoxTest::interface_counts(int& particles, int& contacts) const {
   particles = static_cast<int>(touching.size());
 }
 
+void BoxTest::sleeper_ballast_load(int& contacts, double& force_N) const {
+  contacts = 0;
+  force_N = 0.0;
+  const auto& bodies = world_.bodies();
+  const auto& pebbles = world_.pebbles();
+  for (const auto& c : world_.contacts()) {
+    if (!c.wall || c.b != sleeper_ || bodies.group[pebbles.body[c.a]] != kBallastGroup) continue;
+    ++contacts;
+    force_N -= c.force_on_a.z();  // the sleeper presses the stone down
+  }
+}
+
 void BoxTest::pad_state(double& compression, double& max_overlap_ratio,
                         double& lattice_overlap_ratio) const {
   compression = 0.0;
@@ -265,6 +280,7 @@ void BoxTest::record_peak_instant(double t) {
   cur_.wall_friction_z_N = -(w[walls_.front].force.z() + w[walls_.back].force.z() +
                              w[walls_.side_y0].force.z() + w[walls_.side_y1].force.z());
   cur_.sleeper_force_at_peak_N = sleeper_force();
+  sleeper_ballast_load(cur_.sleeper_ballast_contacts_max, cur_.sleeper_ballast_force_N);
   pad_state(cur_.pad_compression_m, cur_.pad_max_overlap_ratio, cur_.pad_lattice_overlap_ratio);
   record_.pad_peak_compression_m = std::max(record_.pad_peak_compression_m, cur_.pad_compression_m);
   record_.pad_peak_overlap_ratio =
@@ -470,6 +486,26 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
                                std::to_string(record_.pad_peak_lattice_overlap_ratio) +
                                " of a sphere radius; the lattice is no longer sound");
   }
+  // Stones that reach the sleeper through the pad carry their load past it: where they carry
+  // much of it, K and the settlement measure the bed on a rigid face more than the pad.
+  if (pad_group_ >= 0) {
+    const CycleRecord* worst = nullptr;
+    for (const CycleRecord& c : record_.cycles) {
+      const double share = c.sleeper_ballast_load_fraction();
+      if (share > kPadBypassBound && (!worst || share > worst->sleeper_ballast_load_fraction()))
+        worst = &c;
+    }
+    if (worst) {
+      record_.warnings.push_back(
+          "pad bypassed: in cycle " + std::to_string(worst->cycle) + ", " +
+          std::to_string(worst->sleeper_ballast_contacts_max) +
+          " stones touching the sleeper through the pad carried " +
+          std::to_string(worst->sleeper_ballast_force_N * 1e-3) + " kN of the " +
+          std::to_string(worst->sleeper_force_at_peak_N * 1e-3) +
+          " kN peak; K and the settlement then describe the bed under a rigid face more than "
+          "the pad (per cycle: sleeper_ballast_load_fraction)");
+    }
+  }
   if (record_.pad_peak_overlap_ratio > 1.0 &&
       record_.pad_peak_overlap_ratio > record_.pad_peak_lattice_overlap_ratio) {
     record_.warnings.push_back(
@@ -484,7 +520,7 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
 // ---- checkpoints -------------------------------------------------------------------------------
 
 namespace {
-constexpr std::uint32_t kBoxStateVersion = 3;
+constexpr std::uint32_t kBoxStateVersion = 4;  // 4: CycleRecord's sleeper-ballast load
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
   w.put_vector(s.t_s);

@@ -153,6 +153,20 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   };
   EXPECT_EQ(warned("pad lattice:"), lattice > 0.5);
   EXPECT_EQ(warned("pad interface:"), any > 1.0 && any > lattice);
+  // Without a pad the stones on the sleeper carry its whole load: the share is the wall's own
+  // force sum over the same contacts. With one, the warning says when they carry much of it.
+  for (const auto& c : none.summary.at("cycles")) {
+    EXPECT_GE(c.at("sleeper_ballast_contacts_max_load").get<int>(), 1) << c.dump();
+    EXPECT_NEAR(c.at("sleeper_ballast_load_fraction").get<double>(), 1.0, 1e-9) << c.dump();
+  }
+  bool bypassed = false;
+  for (const auto& c : soft.summary.at("cycles")) {
+    const double share = c.at("sleeper_ballast_load_fraction").get<double>();
+    EXPECT_GE(share, 0.0) << c.dump();
+    EXPECT_EQ(share > 0.0, c.at("sleeper_ballast_contacts_max_load").get<int>() > 0) << c.dump();
+    bypassed = bypassed || share > 0.25;
+  }
+  EXPECT_EQ(warned("pad bypassed:"), bypassed);
   // A pad is softer: the trackbed stiffness drops (the paper's Fig. 11 finding, which at this
   // stiffness ratio holds for any bed).
   // Compared in the last cycle where both runs have one (a cycle may have none, see above).

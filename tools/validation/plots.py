@@ -67,7 +67,31 @@ def load_run(path):
                 g = f[key]
                 r["snap"][load] = {k: g[k][()] for k in g.keys() if isinstance(g[k], h5py.Dataset)}
         r["pad"] = json.loads(text(f["pad"])) if "pad" in f else None
+        r["snap_group"], r["snap_force_N"] = None, None
+        if "particles/max_load/group" in f:
+            r["snap_group"] = f["particles/max_load/group"][()]
+            r["snap_force_N"] = float(f["particles/max_load"].attrs.get("sleeper_force_N", np.nan))
     return r
+
+
+def sleeper_ballast_share(run):
+    """The share of the sleeper's load at the last cycle's peak carried by ballast touching the
+    sleeper itself (with a pad: stones that came through it). From the summary where the run
+    reports it; for results written before it did, from the peak snapshot's contact network: the
+    sleeper is the wall that pushes the stones down, and the ballast is the first body's group."""
+    rows = run["summary"]["cycles"]
+    if rows and rows[-1].get("sleeper_ballast_load_fraction") is not None:
+        return float(rows[-1]["sleeper_ballast_load_fraction"])
+    snap, grp = run["snap"].get("max_load"), run.get("snap_group")
+    if snap is None or grp is None or not run.get("snap_force_N"):
+        return float("nan")
+    a, b, fz = np.asarray(snap["body_a"]), np.asarray(snap["body_b"]), np.asarray(snap["force"])[:, 2]
+    walls = np.unique(b[b < 0])
+    if not len(walls):
+        return float("nan")
+    sleeper = min(walls, key=lambda w: fz[b == w].sum())
+    on = (b == sleeper) & (grp[a] == grp[0])
+    return float(-fz[on].sum() / run["snap_force_N"])
 
 
 def load_dir(d):
@@ -440,18 +464,20 @@ def main():
                                   # (stones and sleeper face included); later ones from the lattice's
                                   # own overlap (pad_peak_lattice_overlap_ratio > 0.5).
                                   "pad_lattice_collapsed": [r["summary"].get("run", {}).get("pad_lattice_collapsed") for r in rs],
+                                  "sleeper_ballast_share": [sleeper_ballast_share(r) for r in rs],
                                   "wall_time_s": wt, "n": len(st)}
     numbers["magnitudes"] = mag
     md.append("")
-    md.append("| campaign/pad | n | settlement after last cycle (mm) | stiffness (kN/mm) | runs with resilient displacement <= 0 in some cycle | achieved peak / target peak | valid runs | pad lattice collapsed | wall time per run (s) |")
-    md.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    md.append("| campaign/pad | n | settlement after last cycle (mm) | stiffness (kN/mm) | runs with resilient displacement <= 0 in some cycle | achieved peak / target peak | valid runs | pad lattice collapsed | share of the last peak load on stones touching the sleeper | wall time per run (s) |")
+    md.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for key, m in mag.items():
         wt = ", ".join(f"{x:.0f}" for x in m["wall_time_s"] if x is not None)
         pr = ", ".join(f"{x:.2f}" for x in m["peak_over_target"])
         md.append(f"| {key} | {m['n']} | {fmt(m['settlement_mm_mean'])} ± {fmt(m['settlement_mm_sd'])} | "
                   f"{fmt(m['stiffness_kN_per_mm_mean'])} ± {fmt(m['stiffness_kN_per_mm_sd'])} (n={m['stiffness_defined_runs']}) | "
                   f"{m['stiffness_undefined_runs']} | {pr} | {m['valid_runs']} | "
-                  f"{sum(1 for x in m['pad_lattice_collapsed'] if x)} of {m['n']} | {wt} |")
+                  f"{sum(1 for x in m['pad_lattice_collapsed'] if x)} of {m['n']} | "
+                  f"{', '.join(f'{x:.2f}' for x in m['sleeper_ballast_share'])} | {wt} |")
     with open(os.path.join(tables, "numbers.json"), "w") as f:
         json.dump(numbers, f, indent=1, default=lambda x: x.tolist() if hasattr(x, "tolist") else str(x))
     with open(os.path.join(tables, "verdicts.md"), "w") as f:
