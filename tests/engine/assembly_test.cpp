@@ -1,6 +1,7 @@
 // Many-body checks: the energy balance of a frictional pile settling without local damping, a
 // clump at rest on a floor carrying exactly its weight, closest-point normals at a rectangle's edge
-// and corner, and bit-identical results on one and two threads.
+// and corner, bit-identical results on one and two threads, and bodies untouched by a removal
+// moving on bit for bit.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -193,6 +194,87 @@ TEST(Reproducibility, BitIdenticalOnOneAndTwoThreads) {
   ASSERT_EQ(one.size(), two.size());
   EXPECT_EQ(std::memcmp(one.data(), two.data(), one.size() * sizeof(double)), 0);
   EXPECT_GT(one.back(), 1000.0);  // the spheres really interact
+}
+
+// A pile settling in a box, behind six weightless spheres (bodies 0-5, in three overlapping pairs
+// high above it) that push apart. At step `at` the pile's contacts are read and, with `remove`,
+// those six go first: the pile's pebbles then all shift down by six, so every pair of the pile is
+// remapped with its history.
+struct PileRun {
+  std::vector<double> state;     // the pile's positions, velocities and angular momenta at the end
+  std::vector<double> contacts;  // the pile's contacts (ends, forces) read at step `at`
+};
+
+PileRun run_pile_behind_floaters(std::uint64_t steps, std::uint64_t at, bool remove) {
+  World w;
+  w.settings().gravity = Vec3(0, 0, -9.81);
+  w.settings().damping = 0.7;
+  w.settings().dt.automatic = false;
+  w.settings().dt.fixed_s = 2e-6;
+  const int mat = w.add_material(quartz(0.5));
+  const double L = 8 * 0.01 + 1e-4;
+  w.add_wall(plane_wall(Vec3(0, 0, 0), Vec3::UnitZ(), mat));
+  w.add_wall(plane_wall(Vec3(0, 0, 0), Vec3::UnitX(), mat));
+  w.add_wall(plane_wall(Vec3(L, 0, 0), -Vec3::UnitX(), mat));
+  w.add_wall(plane_wall(Vec3(0, 0, 0), Vec3::UnitY(), mat));
+  w.add_wall(plane_wall(Vec3(0, L, 0), -Vec3::UnitY(), mat));
+  constexpr std::uint32_t kFloaters = 6;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 c(0.01 + 0.025 * k, 0.04, 0.5);
+    w.add_sphere(c, 0.005, static_cast<std::uint16_t>(mat), 0, kNoGravity);
+    w.add_sphere(c + Vec3(0.0099, 0.0003 * k, 0), 0.005, static_cast<std::uint16_t>(mat), 0,
+                 kNoGravity);
+  }
+  // A lattice whose neighbours overlap by up to 10 um (as run_pile_state's), shaken a little.
+  constexpr int kPile = 150;
+  Rng rng(5);
+  for (int i = 0; i < kPile; ++i) {
+    const int ix = i % 8, iy = (i / 8) % 8, iz = i / 64;
+    const Vec3 x(0.005 + ix * 0.01, 0.005 + iy * 0.01, 0.005 + iz * 0.01);
+    const auto b =
+        w.add_sphere(x, 0.005 * rng.uniform(0.999, 1.001), static_cast<std::uint16_t>(mat));
+    w.bodies().v[b] = Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
+  }
+  PileRun out;
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    if (s == at) {
+      std::uint32_t first = kFloaters;  // the pile's first pebble
+      if (remove) {
+        EXPECT_EQ(w.remove_bodies([](std::uint32_t b) { return b < kFloaters; }), kFloaters);
+        first = 0;
+      }
+      for (const ContactView& c : w.contacts()) {
+        if (c.a < first || (!c.wall && c.b < first)) continue;
+        out.contacts.push_back(c.a - first);
+        out.contacts.push_back(c.wall ? -1.0 - c.b : c.b - first);
+        for (int k = 0; k < 3; ++k) out.contacts.push_back(c.force_on_a[k]);
+      }
+    }
+    w.step();
+  }
+  for (std::size_t b = w.bodies().size() - kPile; b < w.bodies().size(); ++b) {
+    for (int c = 0; c < 3; ++c) {
+      out.state.push_back(w.bodies().x[b][c]);
+      out.state.push_back(w.bodies().v[b][c]);
+      out.state.push_back(w.bodies().L[b][c]);
+    }
+  }
+  return out;
+}
+
+// Removing bodies keeps every other contact's state (shear history, normal force, whether it
+// touches), so the bodies it does not touch move on bit for bit, and the contact network read
+// between the removal and the next step is the one before it, less the removed bodies'.
+TEST(RemoveBodies, BodiesItDoesNotTouchMoveOnBitForBit) {
+  constexpr std::uint64_t kSteps = 20000, kAt = 10000;
+  const PileRun removed = run_pile_behind_floaters(kSteps, kAt, true);
+  const PileRun reference = run_pile_behind_floaters(kSteps, kAt, false);
+  ASSERT_EQ(removed.state.size(), reference.state.size());
+  EXPECT_EQ(std::memcmp(removed.state.data(), reference.state.data(),
+                        removed.state.size() * sizeof(double)),
+            0);
+  EXPECT_GT(reference.contacts.size(), 5u * 100);  // the pile is in contact when it happens
+  EXPECT_EQ(removed.contacts, reference.contacts);
 }
 
 }  // namespace
