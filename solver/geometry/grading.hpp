@@ -53,6 +53,8 @@ class Grading {
 // Paper-scale beds of seed 1 kept 1,294, 1,476, 1,658 and 1,710 clumps with gradings whose mean
 // stone was 1.17, 1.02, 0.98 and 0.96 times this one's (the first the earlier default, 31.5: 5,
 // 40: 45, 50: 85): the count moves more than the stone volume, so it has a seed-to-seed spread.
+// This curve itself kept 1,518 (seed 1) and 1,471 (seed 2); the paper preset scales its sizes by
+// 0.998 (scenario::bed_preset), which kept 1,636 and 1,612.
 Grading railway_ballast_grading();
 
 // Mean of volume / sieve_size^3 over the templates a sample draws from evenly.

@@ -20,7 +20,7 @@ TEST(BedSettings, PaperDefaults) {
   EXPECT_EQ(s.ballast.poisson_ratio, 0.25);
   EXPECT_EQ(s.ballast.friction, 0.5);
   EXPECT_EQ(s.ballast.local_damping, 0.7);
-  EXPECT_EQ(s.ballast.size_scale, 1.0);
+  EXPECT_EQ(s.ballast.size_scale, 0.998);  // calibrated on the clump count (bed_preset)
   EXPECT_EQ(s.ballast.shapes.size(), 8u);
   EXPECT_EQ(s.prepare.settle.gravity_m_per_s2, 10.0);
   EXPECT_EQ(s.prepare.compact.gravity_m_per_s2, 50.0);
