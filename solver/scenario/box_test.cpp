@@ -34,7 +34,8 @@ constexpr double kServoMaxSpeed = 1.0;
 constexpr double kTrackingBound = 0.02;
 constexpr int kStiffnessEvery = 20;  // steps between stiffness estimates
 // Past a quarter of the peak load on stones that touch the sleeper through the pad, the pad no
-// longer sets the interface's stiffness (measured: 44-86 % in smoke and paper pad runs).
+// longer sets the interface's stiffness (measured: 31-82 % in 8 smoke pad runs, 71 % in one
+// paper-scale soft-pad cycle).
 constexpr double kPadBypassBound = 0.25;
 
 double wall_normal(const Wall& w, int axis, double sign) {
@@ -499,7 +500,7 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
       record_.warnings.push_back(
           "pad bypassed: in cycle " + std::to_string(worst->cycle) + ", " +
           std::to_string(worst->sleeper_ballast_contacts_max) +
-          " stones touching the sleeper through the pad carried " +
+          " ballast contacts on the sleeper itself (stones through the pad) carried " +
           std::to_string(worst->sleeper_ballast_force_N * 1e-3) + " kN of the " +
           std::to_string(worst->sleeper_force_at_peak_N * 1e-3) +
           " kN peak; K and the settlement then describe the bed under a rigid face more than "
