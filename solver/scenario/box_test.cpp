@@ -197,8 +197,13 @@ void BoxTest::sleeper_ballast_load(int& contacts, double& force_N) const {
   force_N = 0.0;
   const auto& bodies = world_.bodies();
   const auto& pebbles = world_.pebbles();
+  // Only the contacts that press the sleeper up (its bottom face and bottom edges: the normal,
+  // pebble into wall, points up): the crib stones on its side faces are not under the pad. Their
+  // friction carried at most 0.1 % of the peak in the smoke and paper runs, but they made up half
+  // the contacts.
   for (const auto& c : world_.contacts()) {
     if (!c.wall || c.b != sleeper_ || bodies.group[pebbles.body[c.a]] != kBallastGroup) continue;
+    if (!(c.normal.z() > 0.5)) continue;
     ++contacts;
     force_N -= c.force_on_a.z();  // the sleeper presses the stone down
   }

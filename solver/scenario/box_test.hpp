@@ -55,11 +55,12 @@ struct CycleRecord {
   double pad_compression_m = 0.0;          // at the peak (0 without a pad)
   double pad_max_overlap_ratio = 0.0;      // any pad contact or bond, over the pad radius
   double pad_lattice_overlap_ratio = 0.0;  // pad-pad bonds and contacts only
-  // At the peak: ballast pebbles touching the sleeper itself, and the vertical load they carry.
-  // With a pad these stones have come through it, and that share of the load bypasses the pad.
+  // At the peak: ballast pebbles touching the sleeper's bottom face itself, and the vertical load
+  // they carry. With a pad these stones came through it, and that share of the load bypasses it.
   int sleeper_ballast_contacts_max = 0;
   double sleeper_ballast_force_N = 0.0;
-  // That load over the sleeper's at the peak (1 without a pad: the stones carry it all).
+  // That load over the sleeper's at the peak (about 1 without a pad: the stones carry it all,
+  // less the crib's friction on the side faces).
   double sleeper_ballast_load_fraction() const {
     return sleeper_force_at_peak_N > 0.0 ? sleeper_ballast_force_N / sleeper_force_at_peak_N : 0.0;
   }

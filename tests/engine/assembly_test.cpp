@@ -1,7 +1,7 @@
 // Many-body checks: the energy balance of a frictional pile settling without local damping, a
 // clump at rest on a floor carrying exactly its weight, closest-point normals at a rectangle's edge
 // and corner, bit-identical results on one and two threads, and bodies untouched by a removal
-// moving on bit for bit.
+// or a neighbour-list rebuild moving on bit for bit.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -205,7 +205,8 @@ struct PileRun {
   std::vector<double> contacts;  // the pile's contacts (ends, forces) read at step `at`
 };
 
-PileRun run_pile_behind_floaters(std::uint64_t steps, std::uint64_t at, bool remove) {
+PileRun run_pile_behind_floaters(std::uint64_t steps, std::uint64_t at, bool remove,
+                                 bool rebuild_every_step = false) {
   World w;
   w.settings().gravity = Vec3(0, 0, -9.81);
   w.settings().damping = 0.7;
@@ -250,6 +251,7 @@ PileRun run_pile_behind_floaters(std::uint64_t steps, std::uint64_t at, bool rem
         for (int k = 0; k < 3; ++k) out.contacts.push_back(c.force_on_a[k]);
       }
     }
+    if (rebuild_every_step) w.invalidate_neighbours();
     w.step();
   }
   for (std::size_t b = w.bodies().size() - kPile; b < w.bodies().size(); ++b) {
@@ -275,6 +277,19 @@ TEST(RemoveBodies, BodiesItDoesNotTouchMoveOnBitForBit) {
             0);
   EXPECT_GT(reference.contacts.size(), 5u * 100);  // the pile is in contact when it happens
   EXPECT_EQ(removed.contacts, reference.contacts);
+}
+
+// A neighbour-list rebuild carries each pair's history (and whether it touches) into the new
+// list, so rebuilding at every step, where contacts open and close, changes no bit.
+TEST(NeighbourList, RebuildingEveryStepChangesNoBit) {
+  constexpr std::uint64_t kSteps = 20000, kAt = 10000;
+  const PileRun every = run_pile_behind_floaters(kSteps, kAt, false, true);
+  const PileRun reference = run_pile_behind_floaters(kSteps, kAt, false);
+  ASSERT_EQ(every.state.size(), reference.state.size());
+  EXPECT_EQ(
+      std::memcmp(every.state.data(), reference.state.data(), every.state.size() * sizeof(double)),
+      0);
+  EXPECT_EQ(every.contacts, reference.contacts);
 }
 
 }  // namespace

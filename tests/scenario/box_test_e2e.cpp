@@ -154,11 +154,14 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   EXPECT_EQ(warned("pad lattice:"), lattice > 0.5);
   EXPECT_EQ(warned("pad interface:"), any > 1.0 && any > lattice);
   // Without a pad the stones on the sleeper carry its whole load: the share is the wall's own
-  // force sum over the same contacts. With one, the warning says when they carry much of it.
+  // force sum over its bottom contacts, less the crib's friction on the side faces (0.1 % at
+  // most in the runs measured). With one, the warning says when they carry much of it.
   for (const auto& c : none.summary.at("cycles")) {
     EXPECT_GE(c.at("sleeper_ballast_contacts_max_load").get<int>(), 1) << c.dump();
-    EXPECT_NEAR(c.at("sleeper_ballast_load_fraction").get<double>(), 1.0, 1e-9) << c.dump();
+    EXPECT_NEAR(c.at("sleeper_ballast_load_fraction").get<double>(), 1.0, 0.01) << c.dump();
   }
+  for (const auto& w : none.summary.at("warnings"))
+    EXPECT_NE(w.get<std::string>().rfind("pad bypassed:", 0), 0u) << w;
   bool bypassed = false;
   for (const auto& c : soft.summary.at("cycles")) {
     const double share = c.at("sleeper_ballast_load_fraction").get<double>();

@@ -78,7 +78,9 @@ def sleeper_ballast_share(run):
     """The share of the sleeper's load at the last cycle's peak carried by ballast touching the
     sleeper itself (with a pad: stones that came through it). From the summary where the run
     reports it; for results written before it did, from the peak snapshot's contact network: the
-    sleeper is the wall that pushes the stones down, and the ballast is the first body's group."""
+    sleeper is the box test's sixth wall (index 5, -6 in body_b) and the ballast is group 1. The
+    snapshot has no contact normals, so the crib stones on the sleeper's side faces count too;
+    their friction carried at most 0.1 % of the peak in the smoke and paper runs."""
     rows = run["summary"]["cycles"]
     if rows and rows[-1].get("sleeper_ballast_load_fraction") is not None:
         return float(rows[-1]["sleeper_ballast_load_fraction"])
@@ -86,11 +88,7 @@ def sleeper_ballast_share(run):
     if snap is None or grp is None or not run.get("snap_force_N"):
         return float("nan")
     a, b, fz = np.asarray(snap["body_a"]), np.asarray(snap["body_b"]), np.asarray(snap["force"])[:, 2]
-    walls = np.unique(b[b < 0])
-    if not len(walls):
-        return float("nan")
-    sleeper = min(walls, key=lambda w: fz[b == w].sum())
-    on = (b == sleeper) & (grp[a] == grp[0])
+    on = (b == -6) & (np.asarray(grp)[a] == 1)
     return float(-fz[on].sum() / run["snap_force_N"])
 
 
