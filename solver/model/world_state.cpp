@@ -1,6 +1,5 @@
 // World checkpoints: every member that influences a later step is written, in a fixed order, with
 // a section tag each, so that a resumed run is bit-identical to one that never stopped.
-#include <algorithm>
 #include <stdexcept>
 
 #include "solver/io/bytes.hpp"
@@ -215,16 +214,6 @@ void World::load_state(const std::string& bytes) {
   pairs_.overlap = r.get_vector<double>();
   pairs_.slip = r.get_vector<double>();
   pairs_.active = r.get_vector<std::uint8_t>();
-  // compute_pebble_contacts leaves an inactive pair's zeros alone, so an inactive pair must hold
-  // none. A state saved between a removal and the next step by the code before that rule kept
-  // live contacts' history on inactive pairs: marking them active hands them on as it did.
-  const std::size_t n_pairs =
-      std::min({pairs_.active.size(), pairs_.fn.size(), pairs_.shear.size()});
-  for (std::size_t k = 0; k < n_pairs; ++k) {
-    if (!pairs_.active[k] && (pairs_.fn[k] != 0.0 || !pairs_.shear[k].isZero(0.0))) {
-      pairs_.active[k] = 1;
-    }
-  }
   r.expect("WPAR");
   wall_pairs_.pebble = r.get_vector<std::uint32_t>();
   wall_pairs_.wall = r.get_vector<std::uint32_t>();

@@ -199,8 +199,8 @@ void BoxTest::sleeper_ballast_load(int& contacts, double& force_N) const {
   const auto& pebbles = world_.pebbles();
   // Only the contacts that press the sleeper up (its bottom face and bottom edges: the normal,
   // pebble into wall, points up): the crib stones on its side faces are not under the pad. Their
-  // friction carried at most 0.1 % of the peak in the smoke and paper runs, but they made up half
-  // the contacts.
+  // friction carried at most 0.1 % of the peak in the smoke and paper runs, but they made up
+  // 12-83 % of the contacts.
   for (const auto& c : world_.contacts()) {
     if (!c.wall || c.b != sleeper_ || bodies.group[pebbles.body[c.a]] != kBallastGroup) continue;
     if (!(c.normal.z() > 0.5)) continue;

@@ -146,11 +146,12 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   EXPECT_EQ(run.at("pad_rotational_inertia_scale"), json(1.0));
   EXPECT_TRUE(none.summary.at("run").at("pad_rotational_inertia_scale").is_null());
   EXPECT_EQ(run.at("pad_lattice_collapsed").get<bool>(), lattice > 0.5);
-  const auto warned = [&](const std::string& prefix) {
-    for (const auto& w : soft.summary.at("warnings"))
+  const auto warned_in = [](const json& summary, const std::string& prefix) {
+    for (const auto& w : summary.at("warnings"))
       if (w.get<std::string>().rfind(prefix, 0) == 0) return true;
     return false;
   };
+  const auto warned = [&](const std::string& prefix) { return warned_in(soft.summary, prefix); };
   EXPECT_EQ(warned("pad lattice:"), lattice > 0.5);
   EXPECT_EQ(warned("pad interface:"), any > 1.0 && any > lattice);
   // Without a pad the stones on the sleeper carry its whole load: the share is the wall's own
@@ -160,8 +161,7 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
     EXPECT_GE(c.at("sleeper_ballast_contacts_max_load").get<int>(), 1) << c.dump();
     EXPECT_NEAR(c.at("sleeper_ballast_load_fraction").get<double>(), 1.0, 0.01) << c.dump();
   }
-  for (const auto& w : none.summary.at("warnings"))
-    EXPECT_NE(w.get<std::string>().rfind("pad bypassed:", 0), 0u) << w;
+  EXPECT_FALSE(warned_in(none.summary, "pad bypassed:"));
   bool bypassed = false;
   for (const auto& c : soft.summary.at("cycles")) {
     const double share = c.at("sleeper_ballast_load_fraction").get<double>();
