@@ -65,6 +65,8 @@ struct StoneUnderPad {
 
 StoneUnderPad stone_under_pad(const StoneUnderPadSpec& spec, std::uint8_t body_flags) {
   validate_pad_spec(spec.pad);
+  if (!(spec.timestep_safety > 0.0 && spec.timestep_safety <= 1.0))
+    throw SpecError("/timestep_safety", "must be in (0, 1]");
   const auto mesh = geometry::library_shape(spec.stone);
   if (!mesh) throw SpecError("/stone", "unknown library shape '" + spec.stone + "'");
   geometry::BubblePackParams bp = geometry::BubblePackParams::paper();
@@ -79,6 +81,7 @@ StoneUnderPad stone_under_pad(const StoneUnderPadSpec& spec, std::uint8_t body_f
   // The contact stiffens from nothing to the peak force within a few dozen steps, faster than the
   // usual re-estimate interval: the step must follow it step by step.
   w.settings().dt.every_steps = 1;
+  w.settings().dt.safety = spec.timestep_safety;
   Material ballast;
   ballast.name = "ballast";
   ballast.density_kg_per_m3 = spec.density_kg_per_m3;

@@ -32,6 +32,7 @@ struct StoneUnderPadSpec {
   double shear_modulus_Pa = 28e9;  // the ballast's (paper Table 1)
   double poisson = 0.25;
   double friction = 0.5;
+  double timestep_safety = 0.5;  // TimeStepSettings::safety, to check a larger step (issue 8)
 };
 
 struct IndentationSpec : StoneUnderPadSpec {

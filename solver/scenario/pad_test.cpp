@@ -93,6 +93,7 @@ std::unique_ptr<Rig> make_rig(const PadTestSpec& spec) {
   // platen speed would cut the step tenfold; the springs' own limit is the one that applies to a
   // quasi-static test.
   w.settings().dt.impact_steps = 0.0;
+  w.settings().dt.safety = spec.timestep_safety;
   const auto platen = static_cast<std::uint16_t>(w.add_material(platen_material()));
   std::uint16_t lower_material = platen;
   std::optional<std::uint16_t> ballast;
@@ -274,6 +275,8 @@ PadTestCurve run_pad_test_mode(const PadTestSpec& spec, PadTestMode mode) {
     throw std::invalid_argument("run_pad_test_mode: resolve the pad's target modulus first");
   }
   if (!(spec.max_stress_Pa > 0.0)) throw SpecError("/max_stress_Pa", "must be positive");
+  if (!(spec.timestep_safety > 0.0 && spec.timestep_safety <= 1.0))
+    throw SpecError("/timestep_safety", "must be in (0, 1]");
   if (mode == PadTestMode::kTension && spec.bottom_platen == BottomPlaten::kBallast) {
     throw SpecError("/bottom_platen", "an unbonded ballast platen cannot pull the pad");
   }

@@ -68,6 +68,9 @@ struct PadTestSpec {
   BottomPlaten bottom_platen = BottomPlaten::kBonded;
   bool compression = true;
   bool tension = true;
+  // The engine's step safety factor (TimeStepSettings::safety), so that a larger step can be
+  // checked against the default one on the same test (issue 8 item 3).
+  double timestep_safety = 0.5;
 };
 
 // Is the lattice still the lattice? Checked at the peak load.

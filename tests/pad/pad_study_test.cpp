@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <string>
 
 #include "solver/core/error.hpp"
 #include "solver/scenario/pad_study.hpp"
@@ -78,33 +80,35 @@ TEST(PadStudy, SmokeBoxAggregation) {
   EXPECT_EQ(rows[1].sd_stiffness_N_per_m, 0.0);
 }
 
-// The faster scheme of issue 8 item 3: the pad spheres' moments of inertia scaled, their mass
-// true. Its deterministic checks: the pad-test modulus and one stone's free, oblique impact on
-// the pad agree with the exact scheme within 1 %, while the time step grows.
-TEST(PadInertiaScaling, PadTestModulusIsUnchanged) {
+// The deterministic checks of a faster scheme (issue 8 item 3): the pad-test modulus and one
+// stone's free, oblique impact on the pad agree with the exact scheme within 1 %, while the time
+// step grows. `faster` turns the exact spec into the scheme's.
+void expect_pad_test_modulus_unchanged(const char* scheme,
+                                       const std::function<void(PadTestSpec&)>& faster,
+                                       double min_dt_gain) {
   PadTestSpec t;
   t.pad = pad_preset("soft");
   t.patch_columns = t.patch_rows = 12;
   t.loading_periods = 20.0;
   t.tension = false;
   const PadTestCurve exact = run_pad_test_mode(t, PadTestMode::kCompression);
-  t.pad.rotational_inertia_scale = 4.0;
-  const PadTestCurve scaled = run_pad_test_mode(t, PadTestMode::kCompression);
-  std::printf("pad-test modulus: exact %.5f, inertia x4 %.5f N/mm^3; min dt %.3g / %.3g s\n",
-              exact.modulus_N_per_mm3, scaled.modulus_N_per_mm3, exact.dt_min_s, scaled.dt_min_s);
-  EXPECT_NEAR(scaled.modulus_N_per_mm3 / exact.modulus_N_per_mm3, 1.0, 0.01);
-  // The scale reached the spheres: their rotation no longer sets the step.
-  EXPECT_GT(scaled.dt_min_s, 1.2 * exact.dt_min_s);
+  faster(t);
+  const PadTestCurve fast = run_pad_test_mode(t, PadTestMode::kCompression);
+  std::printf("pad-test modulus: exact %.5f, %s %.5f N/mm^3; min dt %.3g / %.3g s\n",
+              exact.modulus_N_per_mm3, scheme, fast.modulus_N_per_mm3, exact.dt_min_s,
+              fast.dt_min_s);
+  EXPECT_NEAR(fast.modulus_N_per_mm3 / exact.modulus_N_per_mm3, 1.0, 0.01);
+  EXPECT_GT(fast.dt_min_s, min_dt_gain * exact.dt_min_s);
 }
 
-TEST(PadInertiaScaling, OneStoneImpactIsUnchangedWithALargerStep) {
+void expect_impact_unchanged(const std::function<void(ImpactSpec&)>& faster) {
   ImpactSpec s;
   s.patch_columns = s.patch_rows = 16;
   s.sieve_size_m = 0.025;
   const ImpactResult exact = impact_pad(s);
-  s.pad.rotational_inertia_scale = 4.0;
-  const ImpactResult scaled = impact_pad(s);
-  for (const ImpactResult* r : {&exact, &scaled}) {
+  faster(s);
+  const ImpactResult fast = impact_pad(s);
+  for (const ImpactResult* r : {&exact, &fast}) {
     std::printf(
         "impact: peak %.4f N, depth %.5f mm, v (%.5f, %.5f, %.5f) m/s, spin %.5f rad/s, contact "
         "%.5f s, %llu steps, mean dt %.3g s\n",
@@ -115,14 +119,54 @@ TEST(PadInertiaScaling, OneStoneImpactIsUnchangedWithALargerStep) {
   // The stone did hit the pad, hard enough to dent it.
   ASSERT_GT(exact.peak_sleeper_force_N, 1.0);
   ASSERT_GT(exact.max_indentation_m, 1e-4);
-  EXPECT_NEAR(scaled.peak_sleeper_force_N / exact.peak_sleeper_force_N, 1.0, 0.01);
-  EXPECT_NEAR(scaled.max_indentation_m / exact.max_indentation_m, 1.0, 0.01);
-  EXPECT_LT((scaled.final_velocity_m_s - exact.final_velocity_m_s).norm(), 0.01 * s.speed_m_per_s);
+  EXPECT_NEAR(fast.peak_sleeper_force_N / exact.peak_sleeper_force_N, 1.0, 0.01);
+  EXPECT_NEAR(fast.max_indentation_m / exact.max_indentation_m, 1.0, 0.01);
+  EXPECT_LT((fast.final_velocity_m_s - exact.final_velocity_m_s).norm(), 0.01 * s.speed_m_per_s);
   // The oblique hit sets the stone spinning (17 rad/s here); the scheme leaves the spin alone.
   ASSERT_GT(exact.final_spin_rad_s.norm(), 1.0);
-  EXPECT_LT((scaled.final_spin_rad_s - exact.final_spin_rad_s).norm(),
+  EXPECT_LT((fast.final_spin_rad_s - exact.final_spin_rad_s).norm(),
             0.01 * exact.final_spin_rad_s.norm());
-  EXPECT_GT(scaled.dt_mean_s, 1.2 * exact.dt_mean_s);
+  EXPECT_GT(fast.dt_mean_s, 1.2 * exact.dt_mean_s);
+}
+
+// The pad spheres' moments of inertia scaled, their mass true. The scale reaches the spheres:
+// their rotation no longer sets the step.
+TEST(PadInertiaScaling, PadTestModulusIsUnchanged) {
+  expect_pad_test_modulus_unchanged(
+      "inertia x4", [](PadTestSpec& t) { t.pad.rotational_inertia_scale = 4.0; }, 1.2);
+}
+
+TEST(PadInertiaScaling, OneStoneImpactIsUnchangedWithALargerStep) {
+  expect_impact_unchanged([](ImpactSpec& s) { s.pad.rotational_inertia_scale = 4.0; });
+}
+
+// The step safety factor raised from 0.5 to 0.8, so that omega dt stays within 1.6 (central
+// differences' limit is 2) even where the per-body bound under-counts the coupled frequency by
+// the factor 2 of world.hpp. The quasi-static pad test's step follows the factor in full.
+constexpr double kLargerSafety = 0.8;
+
+TEST(PadTimestepSafety, PadTestModulusIsUnchanged) {
+  expect_pad_test_modulus_unchanged(
+      "safety 0.8", [](PadTestSpec& t) { t.timestep_safety = kLargerSafety; },
+      0.95 * kLargerSafety / 0.5);
+}
+
+TEST(PadTimestepSafety, OneStoneImpactIsUnchangedWithALargerStep) {
+  expect_impact_unchanged([](ImpactSpec& s) { s.timestep_safety = kLargerSafety; });
+}
+
+TEST(PadTimestepSafety, OutOfRangeIsRejectedByName) {
+  PadTestSpec t;
+  t.timestep_safety = 1.5;
+  try {
+    run_pad_test_mode(t, PadTestMode::kCompression);
+    FAIL() << "no error";
+  } catch (const SpecError& e) {
+    EXPECT_NE(std::string(e.what()).find("timestep_safety"), std::string::npos) << e.what();
+  }
+  ImpactSpec s;
+  s.timestep_safety = 0.0;
+  EXPECT_THROW(impact_pad(s), SpecError);
 }
 
 }  // namespace

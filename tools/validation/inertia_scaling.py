@@ -1,14 +1,17 @@
 #!/usr/bin/python3
-"""The statistical check of the faster pad scheme (issue 8 item 3(b)).
+"""The statistical check of a faster scheme (issue 8 item 3(b)).
 
-For each seed: prepare one bed, run the box test on it twice, with the exact scheme and with the
-pad spheres' moments of inertia scaled (solver.pad_rotational_inertia_scale), and compare the
-permanent settlement and the trackbed stiffness after the last cycle. The scheme passes when, for
+For each seed: prepare one bed, run the box test on it twice, with the exact scheme and with a
+faster one, and compare the permanent settlement and the trackbed stiffness after the last cycle.
+The faster scheme is the pad spheres' moments of inertia scaled
+(solver.pad_rotational_inertia_scale, --scale) or, with --safety, a larger step safety factor
+(solver.timestep_safety; the exact scheme keeps the default, 0.5). The scheme passes when, for
 both quantities, the 90 % confidence interval of the mean per-bed difference (scaled - exact,
 Student t) lies within +-0.5 of the seed-to-seed standard deviation of the exact runs.
 
 Usage: tools/validation/inertia_scaling.py [--boxdem build/service/boxdem] [--preset tiny]
-           [--pad soft] [--cycles 1] [--seeds 1-20] [--scale 4] [--jobs 2] [--out DIR]
+           [--pad soft] [--cycles 1] [--seeds 1-20] [--scale 4 | --safety 0.8] [--jobs 2]
+           [--out DIR]
 Writes DIR/runs.json (every run's summary figures) and DIR/verdict.json, and prints a table.
 Runs already in DIR (same spec) are reused, so an interrupted study continues where it stopped.
 """
@@ -70,10 +73,11 @@ def one_seed(args, seed):
         run([args.boxdem, "prepare", spec, "-o", bed, "--threads", "1", "--quiet"],
             os.path.join(d, "prepare.err"))
     result = {"seed": seed}
-    for name, scale in (("exact", 1.0), ("scaled", args.scale)):
+    for name, solver in (("exact", {"pad_rotational_inertia_scale": 1.0}),
+                         ("scaled", faster_solver(args))):
         summary_file = os.path.join(d, f"{name}.summary.json")
         spec = {"preset": args.preset, "seed": seed, "pad": args.pad, "cycles": args.cycles,
-                "solver": {"pad_rotational_inertia_scale": scale}}
+                "solver": solver}
         if os.path.exists(summary_file):
             with open(summary_file) as f:
                 cached = json.load(f)
@@ -112,6 +116,13 @@ def one_seed(args, seed):
             json.dump({"spec": spec, "figures": figures}, f)
         result[name] = figures
     return result
+
+
+def faster_solver(args):
+    """The job spec's solver object of the faster scheme ("scaled" in the files)."""
+    if args.safety is not None:
+        return {"timestep_safety": args.safety}
+    return {"pad_rotational_inertia_scale": args.scale}
 
 
 def mean_sd(xs):
@@ -161,6 +172,8 @@ def main():
     ap.add_argument("--cycles", type=int, default=1)
     ap.add_argument("--seeds", default="1-20")
     ap.add_argument("--scale", type=float, default=4.0)
+    ap.add_argument("--safety", type=float, default=None,
+                    help="compare this step safety factor with the default 0.5 instead")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default="/tmp/inertia_scaling")
     args = ap.parse_args()
@@ -185,7 +198,8 @@ def main():
                    sum(r["scaled"]["steps"] for r in rows))
     wall_ratio = (sum(r["exact"]["wall_time_s"] for r in rows) /
                   sum(r["scaled"]["wall_time_s"] for r in rows))
-    result = {"preset": args.preset, "pad": args.pad, "cycles": args.cycles, "scale": args.scale,
+    result = {"preset": args.preset, "pad": args.pad, "cycles": args.cycles,
+              "faster_scheme": faster_solver(args),
               "seeds": seeds, "steps_ratio_exact_over_scaled": steps_ratio,
               "wall_ratio_exact_over_scaled": wall_ratio,
               "verdicts": [verdict(rows, "settlement_mm"), verdict(rows, "stiffness_kN_per_mm")]}
