@@ -38,6 +38,13 @@ BedSettings bed_preset(std::string_view name) {
     // (+3.5 %, +2.0 %). The count moves far more than the stone volume: it has a seed-to-seed
     // spread of a few per cent, which these two seeds sample.
     s.ballast.size_scale = 0.998;
+    // Settling only brings the poured stones down before the g = 50 compaction, which then runs
+    // to its criterion. At paper scale the stones land within 0.45 s (the pluviation box is 0.99
+    // m high), and the seed-1 bed with settling capped at 1 s met the compaction criterion
+    // after 1.44 s and the relaxation one after 0.66 s (R 7.6e-4 and 8.8e-4, 1,658 clumps kept,
+    // porosity 0.451, 34 min on 2 threads, part of it beside another job). A second of
+    // settling once the stones touch costs about what a second of compaction does: 16 min.
+    s.prepare.settle.max_time_s = 1.0;
     return s;
   }
   if (name == "smoke") {

@@ -23,6 +23,9 @@ TEST(BedSettings, PaperDefaults) {
   EXPECT_EQ(s.ballast.size_scale, 0.998);  // calibrated on the clump count (bed_preset)
   EXPECT_EQ(s.ballast.shapes.size(), 8u);
   EXPECT_EQ(s.prepare.settle.gravity_m_per_s2, 10.0);
+  EXPECT_EQ(s.prepare.settle.max_time_s, 1.0);  // the pour; compaction runs to its criterion
+  EXPECT_EQ(s.prepare.compact.equilibrium.max_mean_force_ratio, 1e-3);
+  EXPECT_EQ(s.prepare.relax.equilibrium.max_mean_force_ratio, 1e-3);
   EXPECT_EQ(s.prepare.compact.gravity_m_per_s2, 50.0);
   EXPECT_EQ(s.prepare.relax.gravity_m_per_s2, 10.0);
   EXPECT_EQ(s.prepare.box.length_x_m, 0.30);

@@ -145,6 +145,7 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   // The exact scheme by default, as the pad was built; no pad, no scale.
   EXPECT_EQ(run.at("pad_rotational_inertia_scale"), json(1.0));
   EXPECT_TRUE(none.summary.at("run").at("pad_rotational_inertia_scale").is_null());
+  EXPECT_EQ(run.at("timestep_safety"), json(0.5));  // the default step, recorded
   EXPECT_EQ(run.at("pad_lattice_collapsed").get<bool>(), lattice > 0.5);
   const auto warned_in = [](const json& summary, const std::string& prefix) {
     for (const auto& w : summary.at("warnings"))
