@@ -156,9 +156,16 @@ int cmd_prepare(int argc, char** argv) {
                           {"seed", settings.prepare.seed},
                           {"statistics", scenario::to_json(bed.stats)}};
     std::cout << out.dump(2) << "\n";
-    if (!bed.stats.equilibrium_reached())
-      std::cerr << "boxdem prepare: warning: a phase ended at its time cap before the "
-                   "equilibrium criterion held (see statistics.phases)\n";
+    // Name each phase that stopped at its cap: the paper preset's settling always does (it only
+    // brings the stones down before compaction), and the phases that matter can be told apart.
+    for (const auto& p : bed.stats.phases) {
+      if (p.equilibrium_reached) continue;
+      std::cerr << "boxdem prepare: warning: " << p.name << " ended at its time cap ("
+                << p.sim_time_s << " s) with mean force ratio " << p.mean_force_ratio
+                << " and mean speed " << p.mean_speed_m_per_s << " m/s (criterion "
+                << p.criterion.max_mean_force_ratio << " and " << p.criterion.max_mean_speed_m_per_s
+                << " m/s; see statistics.phases)\n";
+    }
   } catch (const SpecError& e) {
     std::cerr << "boxdem prepare: " << spec_path << ": " << e.what() << "\n";
     return 2;
