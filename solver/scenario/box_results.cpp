@@ -77,8 +77,8 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
               {"timestep_min_s", record.dt_min_s},
               {"timestep_max_s", record.dt_max_s},
               {"steps_by_timestep_limit", step_limits_json(record.steps_by_limit)},
-              // The step scheme: dt = safety / omega_max, 0.5 by default (0.8 is validated, see
-              // docs/results.md).
+              // The step scheme: dt = safety / omega_max, 0.5 by default. 0.65 and 0.8 failed the
+              // paired stiffness check (docs/results.md), so a run says which it used.
               {"timestep_safety",
                spec.solver.auto_timestep ? json(spec.solver.timestep_safety) : json(nullptr)},
               {"simulated_time_s", record.sim_time_s},

@@ -42,8 +42,10 @@ BedSettings bed_preset(std::string_view name) {
     // to its criterion. At paper scale the stones land within 0.45 s (the pluviation box is 0.99
     // m high), and the seed-1 bed with settling capped at 1 s met the compaction criterion
     // after 1.44 s and the relaxation one after 0.66 s (R 7.6e-4 and 8.8e-4, 1,658 clumps kept,
-    // porosity 0.451, 34 min on 2 threads, part of it beside another job). A second of
-    // settling once the stones touch costs about what a second of compaction does: 16 min.
+    // porosity 0.451, 34 min on 2 threads, part of it beside another job). Seed 2 kept 1,626
+    // in 29 min; its compaction met the criterion after 1.41 s, its relaxation stopped at the
+    // 1 s cap at R 1.4e-3. Settling longer is costly: a second of compaction took 16 min on 2
+    // threads, and settling once the stones touch should cost about as much (not timed).
     s.prepare.settle.max_time_s = 1.0;
     return s;
   }
