@@ -123,6 +123,7 @@ std::uint32_t World::add_body(const Vec3& x, const Quat& orientation, double mas
   bodies_.omega.push_back(Vec3::Zero());
   bodies_.mass.push_back(mass);
   bodies_.inertia.push_back(principal_inertia);
+  bodies_.gravity_mass.push_back(mass);
   bodies_.force.push_back(Vec3::Zero());
   bodies_.torque.push_back(Vec3::Zero());
   bodies_.flags.push_back(flags);
@@ -691,6 +692,7 @@ std::size_t World::remove_bodies(const std::function<bool(std::uint32_t)>& remov
     nbd.omega.push_back(bodies_.omega[b]);
     nbd.mass.push_back(bodies_.mass[b]);
     nbd.inertia.push_back(bodies_.inertia[b]);
+    nbd.gravity_mass.push_back(bodies_.gravity_mass[b]);
     nbd.force.push_back(bodies_.force[b]);
     nbd.torque.push_back(bodies_.torque[b]);
     nbd.flags.push_back(bodies_.flags[b]);
@@ -1175,6 +1177,18 @@ void World::sum_wall_forces() {
   }
 }
 
+void World::set_inertial_mass(std::uint32_t b, double mass, const Vec3& principal_inertia) {
+  if (b >= bodies_.size()) throw std::invalid_argument("set_inertial_mass: no such body");
+  if (!(mass > 0.0) || !(principal_inertia.minCoeff() > 0.0)) {
+    throw std::invalid_argument("set_inertial_mass: mass and principal inertia must be positive");
+  }
+  bodies_.mass[b] = mass;
+  bodies_.inertia[b] = principal_inertia;
+  // The angular velocity carries over, so the momentum is rebuilt from it.
+  const Mat3 R = bodies_.q[b].toRotationMatrix();
+  bodies_.L[b] = R * principal_inertia.cwiseProduct(R.transpose() * bodies_.omega[b]);
+}
+
 void World::refresh_omega(std::uint32_t b) {
   const Mat3 R = bodies_.q[b].toRotationMatrix();
   const Vec3 Lb = R.transpose() * bodies_.L[b];
@@ -1207,7 +1221,7 @@ void World::integrate(bool gather) {
       const double m = bodies_.mass[b];
       // Translation: central differences with local non-viscous damping per component.
       Vec3 f = bodies_.force[b];
-      if (!(flags & kNoGravity)) f += m * g;
+      if (!(flags & kNoGravity)) f += bodies_.gravity_mass[b] * g;
       const Vec3 v_old = bodies_.v[b];
       Vec3 fd = Vec3::Zero();
       if (alpha > 0.0) {
@@ -1221,7 +1235,7 @@ void World::integrate(bool gather) {
         const Vec3 v_mid = 0.5 * (v_old + v_new);
         e_damp -= fd.dot(v_mid) * dt;
         e_kin += 0.5 * m * v_mid.squaredNorm();
-        if (!(flags & kNoGravity)) e_pot -= m * g.dot(bodies_.x[b]);
+        if (!(flags & kNoGravity)) e_pot -= bodies_.gravity_mass[b] * g.dot(bodies_.x[b]);
       }
       bodies_.v[b] = v_new;
       bodies_.x[b] += v_new * dt;
@@ -1500,7 +1514,7 @@ std::size_t World::active_contacts() const {
 double World::total_mass(std::int32_t group) const {
   double m = 0.0;
   for (std::size_t b = 0; b < bodies_.size(); ++b) {
-    if (group < 0 || bodies_.group[b] == group) m += bodies_.mass[b];
+    if (group < 0 || bodies_.group[b] == group) m += bodies_.gravity_mass[b];
   }
   return m;
 }
@@ -1511,7 +1525,7 @@ double World::mean_force_ratio(std::int32_t group) const {
   for (std::size_t b = 0; b < bodies_.size(); ++b) {
     if (group >= 0 && bodies_.group[b] != group) continue;
     Vec3 f = bodies_.force[b];
-    if (!(bodies_.flags[b] & kNoGravity)) f += bodies_.mass[b] * settings_.gravity;
+    if (!(bodies_.flags[b] & kNoGravity)) f += bodies_.gravity_mass[b] * settings_.gravity;
     for (int c = 0; c < 3; ++c) {
       if (bodies_.flags[b] & (kFixX << c)) f[c] = 0.0;
     }

@@ -30,14 +30,16 @@ enum BodyFlags : std::uint8_t {
 };
 
 struct Bodies {
-  std::vector<Vec3> x;      // centre of mass
-  std::vector<Vec3> v;      // velocity (at the half step)
-  std::vector<Quat> q;      // orientation, principal body frame -> world
-  std::vector<Vec3> L;      // angular momentum, world frame (at the half step)
-  std::vector<Vec3> omega;  // angular velocity, world frame (at the half step)
-  std::vector<double> mass;
-  std::vector<Vec3> inertia;  // principal moments, body frame
-  std::vector<Vec3> force;    // contact + bond force of the current step
+  std::vector<Vec3> x;               // centre of mass
+  std::vector<Vec3> v;               // velocity (at the half step)
+  std::vector<Quat> q;               // orientation, principal body frame -> world
+  std::vector<Vec3> L;               // angular momentum, world frame (at the half step)
+  std::vector<Vec3> omega;           // angular velocity, world frame (at the half step)
+  std::vector<double> mass;          // inertial mass
+  std::vector<Vec3> inertia;         // principal moments, body frame
+  std::vector<double> gravity_mass;  // what gravity pulls on: the true mass, even where the
+                                     // inertial one is scaled (set_inertial_mass)
+  std::vector<Vec3> force;           // contact + bond force of the current step
   std::vector<Vec3> torque;
   std::vector<std::uint8_t> flags;
   std::vector<std::int32_t> group;  // user tag (e.g. ballast, pad)
@@ -305,7 +307,12 @@ class World {
   std::vector<ContactView> contacts() const;
   std::size_t active_contacts() const;
   // Sum over bodies of mass.
+  // Sum of the true (gravitational) masses.
   double total_mass(std::int32_t group = -1) const;
+  // Gives body b a new inertial mass and principal moments, keeping its weight (gravity_mass),
+  // velocity and angular velocity: density scaling of bodies whose own stiff springs would
+  // otherwise set the step. Throws on a non-positive mass or moment.
+  void set_inertial_mass(std::uint32_t b, double mass, const Vec3& principal_inertia);
   // Ratio of mean |unbalanced force| to mean |contact force| over bodies of `group` (-1: all):
   // PFC's equilibrium measure.
   double mean_force_ratio(std::int32_t group = -1) const;

@@ -8,7 +8,7 @@
 namespace boxdem {
 
 namespace {
-constexpr std::uint32_t kStateVersion = 3;  // 3: bonds' peak utilisation
+constexpr std::uint32_t kStateVersion = 4;  // 3: bonds' peak utilisation; 4: gravity_mass
 }
 
 std::string World::save_state() const {
@@ -38,6 +38,7 @@ std::string World::save_state() const {
   w.put_vector(bodies_.omega);
   w.put_vector(bodies_.mass);
   w.put_vector(bodies_.inertia);
+  w.put_vector(bodies_.gravity_mass);
   w.put_vector(bodies_.force);
   w.put_vector(bodies_.torque);
   w.put_vector(bodies_.flags);
@@ -183,6 +184,7 @@ void World::load_state(const std::string& bytes) {
   bodies_.omega = r.get_vector<Vec3>();
   bodies_.mass = r.get_vector<double>();
   bodies_.inertia = r.get_vector<Vec3>();
+  bodies_.gravity_mass = r.get_vector<double>();
   bodies_.force = r.get_vector<Vec3>();
   bodies_.torque = r.get_vector<Vec3>();
   bodies_.flags = r.get_vector<std::uint8_t>();

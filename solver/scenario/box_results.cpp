@@ -91,6 +91,9 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
               // What the pad was built with (null without a pad), not the spec's echo.
               {"pad_rotational_inertia_scale",
                record.pad.is_object() ? record.pad.at("rotational_inertia_scale") : json(nullptr)},
+              {"asperity_mass_scale",
+               spec.breakage == "asperity" ? json(spec.solver.asperity_mass_scale) : json(nullptr)},
+              {"asperities_mass_scaled", record.asperities_mass_scaled},
               {"broken_bonds_total", record.breaks.size()},
               {"code_version", version_string()}};
   return {{"cycles", cycles}, {"run", run}, {"warnings", record.warnings}};

@@ -65,6 +65,7 @@ void BoxTest::setup(const std::filesystem::path& sample_file) {
         world_.bodies().pebble_begin[b + 1] - world_.bodies().pebble_begin[b];
   }
   record_.ballast_weight_N = world_.total_mass(kBallastGroup) * kGravity;
+  scale_asperities();
 
   if (spec_.walls.rigid) {
     world_.materials()[bed.materials.wall].elastic.rigid = true;
@@ -374,10 +375,46 @@ int BoxTest::zone_of(const Vec3& x) const {
   return 2;
 }
 
+// Density scaling of the bonded asperities (issue 8 item 3's kind of scheme, for breakage runs):
+// an asperity ball's bond is the stiffest spring on the lightest body in the box, and its
+// rotation on that bond sets the step (about 1.5e-7 s at r/R 0.10 against some 5e-6 s for the
+// same bed without bonds). Scaling the ball's mass and moments by s divides its frequencies by
+// sqrt(s); its weight stays true. The bond's quasi-static load is the force the ball passes on
+// from its contacts, which does not depend on the ball's mass; what the scaling changes is the
+// inertial force m a the bond adds, and the ball's response to a contact's onset. A released
+// ball gets its true mass back, since it is then a free fragment whose fall and bounces are
+// inertial.
+void BoxTest::scale_asperities() {
+  const double s = spec_.solver.asperity_mass_scale;
+  asperity_scaled_.assign(world_.bodies().size(), 0);
+  if (s == 1.0) return;
+  const Bodies& bd = world_.bodies();
+  for (std::uint32_t i = 0; i < world_.bonds(); ++i) {
+    const std::uint32_t ba = world_.pebbles().body[world_.bond_a(i)];
+    const std::uint32_t bb = world_.pebbles().body[world_.bond_b(i)];
+    const std::uint32_t asp = bd.mass[ba] < bd.mass[bb] ? ba : bb;
+    if (asperity_scaled_[asp]) continue;
+    asperity_scaled_[asp] = 1;
+    world_.set_inertial_mass(asp, s * bd.mass[asp], s * bd.inertia[asp]);
+    ++record_.asperities_mass_scaled;
+  }
+}
+
 void BoxTest::collect_breaks(double t) {
   const auto& events = world_.bond_events();
+  const double s = spec_.solver.asperity_mass_scale;
   for (; bond_events_seen_ < events.size(); ++bond_events_seen_) {
     const BondEvent& e = events[bond_events_seen_];
+    if (!e.wall) {
+      for (const std::uint32_t p : {e.a, e.b}) {
+        const std::uint32_t body = world_.pebbles().body[p];
+        if (body < asperity_scaled_.size() && asperity_scaled_[body]) {
+          asperity_scaled_[body] = 0;
+          const Bodies& bd = world_.bodies();
+          world_.set_inertial_mass(body, bd.gravity_mass[body], bd.inertia[body] / s);
+        }
+      }
+    }
     BreakRecord r;
     r.t_s = t;
     r.cycle = cycle_;
@@ -551,7 +588,8 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
 // ---- checkpoints -------------------------------------------------------------------------------
 
 namespace {
-constexpr std::uint32_t kBoxStateVersion = 5;  // 5: bond utilisation; a break's zone as its code
+constexpr std::uint32_t kBoxStateVersion =
+    6;  // 5: bond utilisation, zone codes; 6: asperity scaling
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
   w.put_vector(s.t_s);
@@ -583,6 +621,7 @@ std::string BoxTest::save_state() const {
   w.put(walls_);
   w.put(sleeper_);
   w.put_vector(body_particle_);
+  w.put_vector(asperity_scaled_);
   w.put(pad_group_);
   w.put(pad_sphere_radius_);
   w.put_vector(pad_top_);
@@ -655,6 +694,7 @@ std::string BoxTest::save_state() const {
   w.put(r.pad_peak_compression_m);
   w.put(r.pad_peak_overlap_ratio);
   w.put(r.pad_peak_lattice_overlap_ratio);
+  w.put<std::uint64_t>(r.asperities_mass_scaled);
   w.put<std::uint64_t>(r.warnings.size());
   for (const auto& s : r.warnings) w.put_string(s);
   w.put_string(to_json(r.bed).dump());
@@ -672,6 +712,7 @@ BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spe
   walls_ = rd.get<BoxWalls>();
   sleeper_ = rd.get<std::uint32_t>();
   body_particle_ = rd.get_vector<std::uint32_t>();
+  asperity_scaled_ = rd.get_vector<char>();
   pad_group_ = rd.get<std::int32_t>();
   pad_sphere_radius_ = rd.get<double>();
   pad_top_ = rd.get_vector<std::uint32_t>();
@@ -748,6 +789,7 @@ BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spe
   r.pad_peak_compression_m = rd.get<double>();
   r.pad_peak_overlap_ratio = rd.get<double>();
   r.pad_peak_lattice_overlap_ratio = rd.get<double>();
+  r.asperities_mass_scaled = rd.get<std::uint64_t>();
   const auto nw = rd.get<std::uint64_t>();
   for (std::uint64_t i = 0; i < nw; ++i) r.warnings.push_back(rd.get_string());
   r.bed = statistics_from_json(nlohmann::json::parse(rd.get_string()));

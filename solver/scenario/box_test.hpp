@@ -133,6 +133,7 @@ struct BoxTestRecord {
   double pad_peak_compression_m = 0.0;
   double pad_peak_overlap_ratio = 0.0;
   double pad_peak_lattice_overlap_ratio = 0.0;
+  std::size_t asperities_mass_scaled = 0;  // bodies given solver.asperity_mass_scale
   std::vector<std::string> warnings;
   BedStatistics bed;
   nlohmann::json pad;  // the pad actually built (or null)
@@ -193,12 +194,15 @@ class BoxTest {
   void pad_state(double& compression, double& max_overlap_ratio,
                  double& lattice_overlap_ratio) const;
   double displacement() const;
+  void scale_asperities();
 
   spec::JobSpec spec_;
   World world_;
   BoxWalls walls_;
   std::uint32_t sleeper_ = 0;
   std::vector<std::uint32_t> body_particle_;  // ballast bodies -> particle id; others UINT32_MAX
+  // Asperity bodies still bonded, with their inertia scaled by solver.asperity_mass_scale.
+  std::vector<char> asperity_scaled_;
   std::int32_t pad_group_ = -1;
   double pad_sphere_radius_ = 0.0;
   std::vector<std::uint32_t> pad_top_, pad_bottom_;

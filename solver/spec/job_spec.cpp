@@ -105,6 +105,12 @@ JobSpec parse_job_spec(const json& given) {
     take(v, "timestep_safety", s.solver.timestep_safety);
     take(v, "timestep_max_s", s.solver.timestep_max_s);
     take(v, "pad_rotational_inertia_scale", s.solver.pad_rotational_inertia_scale);
+    take(v, "asperity_mass_scale", s.solver.asperity_mass_scale);
+    if (s.solver.asperity_mass_scale != 1.0 && s.breakage != "asperity") {
+      throw SpecError("/solver/asperity_mass_scale",
+                      "scales the asperity balls of breakage \"asperity\"; this spec has none "
+                      "(leave it at 1)");
+    }
   }
   if (given.contains("output")) {
     const json& o = given.at("output");
@@ -143,7 +149,8 @@ json to_json(const JobSpec& s) {
   j["solver"] = {{"timestep_s", s.solver.auto_timestep ? json("auto") : json(s.solver.timestep_s)},
                  {"timestep_safety", s.solver.timestep_safety},
                  {"timestep_max_s", s.solver.timestep_max_s},
-                 {"pad_rotational_inertia_scale", s.solver.pad_rotational_inertia_scale}};
+                 {"pad_rotational_inertia_scale", s.solver.pad_rotational_inertia_scale},
+                 {"asperity_mass_scale", s.solver.asperity_mass_scale}};
   j["output"] = {{"sample_interval_s", s.output.sample_interval_s},
                  {"checkpoint_interval_s", s.output.checkpoint_interval_s}};
   return j;

@@ -150,6 +150,20 @@ TEST(AsperitySpec, ErrorsNameTheField) {
   EXPECT_EQ(pointer_of({{"asperity", {{"asperity_polar_angle_deg", 120.0}}}}),
             "/asperity/asperity_polar_angle_deg");
   EXPECT_EQ(pointer_of({{"asperity", {{"spacing", 1.0}}}}), "/asperity/spacing");
+  // The asperity mass scale: 1 to 1000, and only where there are asperities to scale.
+  EXPECT_EQ(pointer_of({{"breakage", "asperity"}, {"solver", {{"asperity_mass_scale", 0.5}}}}),
+            "/solver/asperity_mass_scale");
+  EXPECT_EQ(pointer_of({{"breakage", "asperity"}, {"solver", {{"asperity_mass_scale", 2e3}}}}),
+            "/solver/asperity_mass_scale");
+  EXPECT_EQ(pointer_of({{"solver", {{"asperity_mass_scale", 25.0}}}}),
+            "/solver/asperity_mass_scale");
+  EXPECT_EQ(pointer_of({{"breakage", "asperity"}, {"solver", {{"asperity_mass_scale", 25.0}}}}),
+            "no error");
+  EXPECT_EQ(spec::to_json(spec::parse_job_spec({{"breakage", "asperity"},
+                                                {"solver", {{"asperity_mass_scale", 25.0}}}}))
+                .at("solver")
+                .at("asperity_mass_scale"),
+            25.0);
   // The C++ reader says the same without the schema in front of it.
   try {
     asperity_settings_from_json({{"ball_spacing_ratio", 2.5}}, AsperitySettings{});

@@ -250,5 +250,45 @@ TEST(AsperityPlatens, SameRigSameEvents) {
   }
 }
 
+// solver.asperity_mass_scale's deterministic check (issue 8 item 3(a)'s 1 %): the asperities'
+// mass and moments scaled, weight true, the platen force at the first break is within 1 % of the
+// exact scheme's, and the step grows as the square root of the scale.
+TEST(AsperityPlatens, ScaledAsperityMassBreaksAtTheSameForce) {
+  struct Outcome {
+    double force_N = 0.0, dt_s = 0.0, sigma_Pa = 0.0;
+  };
+  auto first_break = [](double scale) {
+    Rig rig;
+    build(rig, kSpeed);
+    World& w = rig.w;
+    for (const std::uint32_t b : rig.placed.asperity_body) {
+      w.set_inertial_mass(b, scale * w.bodies().mass[b], scale * w.bodies().inertia[b]);
+    }
+    Outcome o;
+    while (w.bond_events().empty() && w.time() < 0.5) {
+      w.step();
+      o.dt_s = std::max(o.dt_s, w.dt());
+    }
+    if (w.bond_events().empty()) return o;
+    o.force_N = w.walls()[rig.top].force.z();
+    o.sigma_Pa = w.bond_events().front().sigma_Pa;
+    return o;
+  };
+  const Outcome exact = first_break(1.0);
+  ASSERT_GT(exact.force_N, 0.0);
+  for (const double scale : {25.0, 100.0}) {
+    const Outcome o = first_break(scale);
+    std::printf(
+        "scale %g: platen force at the break %.1f N (exact %.1f N), largest step %.3g s "
+        "(exact %.3g s)\n",
+        scale, o.force_N, exact.force_N, o.dt_s, exact.dt_s);
+    ASSERT_GT(o.force_N, 0.0) << "no break at scale " << scale;
+    EXPECT_NEAR(o.force_N / exact.force_N, 1.0, 0.01) << "scale " << scale;
+    EXPECT_GE(o.sigma_Pa, 5e8);
+    // The asperities set the step in this rig, at any of these scales.
+    EXPECT_NEAR(o.dt_s / exact.dt_s, std::sqrt(scale), 0.05 * std::sqrt(scale)) << scale;
+  }
+}
+
 }  // namespace
 }  // namespace boxdem::scenario

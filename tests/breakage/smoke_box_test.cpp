@@ -19,6 +19,8 @@
 
 #include "solver/io/h5.hpp"
 #include "solver/run.hpp"
+#include "solver/scenario/box_test.hpp"
+#include "solver/spec/job_spec.hpp"
 
 namespace boxdem {
 namespace {
@@ -191,6 +193,68 @@ TEST_F(BreakageSmoke, RunsAndReportsBreaksWithoutAndWithPad) {
     std::printf("broken asperities, pad %s: %llu\n", pad.c_str(),
                 static_cast<unsigned long long>(run_and_check(*bed_, pad)));
   }
+}
+
+// solver.asperity_mass_scale in the box: every bonded asperity carries the scaled mass and
+// moments, a released one its true mass again, the weight is the true one throughout, and a run
+// resumed from a checkpoint taken after breaks ends bit-identical to the one that went on.
+TEST_F(BreakageSmoke, ScaledAsperitiesGetTheirTrueMassAtTheBreakAndResume) {
+  constexpr double kScale = 25.0;
+  json given = base_spec();
+  given["cycles"] = 1;
+  given["solver"] = {{"asperity_mass_scale", kScale}};
+  const spec::JobSpec spec = spec::parse_job_spec(given);
+  scenario::BoxTest a(spec, *bed_);
+  std::vector<std::string> checkpoints;
+  std::vector<std::size_t> breaks_at_checkpoint;
+  scenario::BoxTestControl c;
+  c.checkpoint_interval_s = 0.1;
+  c.on_checkpoint = [&](const std::string& bytes) {
+    checkpoints.push_back(bytes);
+    breaks_at_checkpoint.push_back(a.record().breaks.size());
+  };
+  ASSERT_EQ(a.run(c), scenario::BoxTestOutcome::kCompleted);
+  const World& w = a.world();
+  const Bodies& bd = w.bodies();
+  std::size_t scaled = 0, released = 0;
+  for (std::uint32_t i = 0; i < w.bonds(); ++i) {
+    const std::uint32_t asp = w.pebbles().body[w.bond_b(i)];
+    if (w.bond_intact(i)) {
+      EXPECT_DOUBLE_EQ(bd.mass[asp], kScale * bd.gravity_mass[asp]) << "bond " << i;
+      ++scaled;
+    } else {
+      EXPECT_DOUBLE_EQ(bd.mass[asp], bd.gravity_mass[asp]) << "bond " << i;
+      ++released;
+    }
+  }
+  EXPECT_EQ(released, a.record().breaks.size());
+  EXPECT_GT(released, 0u) << "nothing broke: the release went untested";
+  EXPECT_EQ(a.record().asperities_mass_scaled, scaled + released);
+  EXPECT_EQ(scaled + released, 2 * a.record().ballast_particles);
+  // The run's weight is the true one (the spec without scaling reports the same).
+  scenario::BoxTest exact(spec::parse_job_spec(base_spec()), *bed_);
+  EXPECT_EQ(a.record().ballast_weight_N, exact.record().ballast_weight_N);
+
+  // Resume from the first checkpoint taken after a break (the last one if none).
+  std::size_t pick = checkpoints.size() - 1;
+  for (std::size_t k = 0; k < checkpoints.size(); ++k) {
+    if (breaks_at_checkpoint[k] > 0) {
+      pick = k;
+      break;
+    }
+  }
+  ASSERT_FALSE(checkpoints.empty());
+  scenario::BoxTest b(spec, checkpoints[pick]);
+  ASSERT_EQ(b.run({}), scenario::BoxTestOutcome::kCompleted);
+  EXPECT_EQ(b.record().breaks.size(), a.record().breaks.size());
+  EXPECT_EQ(b.record().asperities_mass_scaled, a.record().asperities_mass_scaled);
+  EXPECT_EQ(b.world().bodies().mass, bd.mass);
+  EXPECT_EQ(b.world().bodies().x, bd.x);
+  std::printf(
+      "asperity_mass_scale %g: %zu released, %zu still scaled, resumed from checkpoint "
+      "%zu of %zu (%zu breaks by then), %llu steps\n",
+      kScale, released, scaled, pick + 1, checkpoints.size(), breaks_at_checkpoint[pick],
+      static_cast<unsigned long long>(a.record().steps));
 }
 
 }  // namespace

@@ -92,6 +92,35 @@ TEST(LocalDamping, FreeFallAcceleratesAtOneMinusAlphaG) {
   EXPECT_NEAR(a / (-10.0 * 0.3), 1.0, 1e-9);
 }
 
+// Density scaling (set_inertial_mass): gravity pulls on the true mass, inertia is the scaled one,
+// so a free body falls at g m_true / m; the motion it had carries over, the total mass stays the
+// true one, and a spin about a principal axis keeps its angular velocity.
+TEST(ScaledInertia, FallsAtTrueWeightOverScaledMassAndKeepsItsMotion) {
+  World w;
+  w.settings().gravity = Vec3(0, 0, -10.0);
+  Material m;
+  const int mat = w.add_material(m);
+  const auto b = w.add_sphere(Vec3(0, 0, 10), 0.01, static_cast<std::uint16_t>(mat));
+  const double m_true = w.bodies().mass[b];
+  const Vec3 I_true = w.bodies().inertia[b];
+  w.bodies().v[b] = Vec3(0.3, 0, 0);
+  w.bodies().L[b] = I_true.cwiseProduct(Vec3(0, 0, 2.0));
+  w.bodies().omega[b] = Vec3(0, 0, 2.0);
+  w.set_inertial_mass(b, 25.0 * m_true, 25.0 * I_true);
+  EXPECT_EQ(w.bodies().v[b], Vec3(0.3, 0, 0));
+  EXPECT_NEAR(w.bodies().omega[b].z(), 2.0, 1e-12);
+  EXPECT_NEAR(w.bodies().L[b].z(), 25.0 * I_true.z() * 2.0, 1e-12 * I_true.z());
+  EXPECT_EQ(w.total_mass(), m_true);
+  w.settings().dt.automatic = false;
+  w.settings().dt.fixed_s = 1e-4;
+  w.run_steps(1000);
+  EXPECT_NEAR(w.bodies().v[b].z() / (-10.0 / 25.0 * 0.1), 1.0, 1e-9);
+  EXPECT_NEAR(w.bodies().v[b].x(), 0.3, 1e-15);
+  EXPECT_NEAR(w.bodies().omega[b].z(), 2.0, 1e-12);
+  EXPECT_THROW(w.set_inertial_mass(b, 0.0, I_true), std::invalid_argument);
+  EXPECT_THROW(w.set_inertial_mass(b + 1, m_true, I_true), std::invalid_argument);
+}
+
 TEST(LocalDamping, SpringLosesSpeedEachHalfCycle) {
   World w;
   w.settings().gravity = Vec3::Zero();

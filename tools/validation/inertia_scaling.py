@@ -4,14 +4,17 @@
 For each seed: prepare one bed, run the box test on it twice, with the exact scheme and with a
 faster one, and compare the permanent settlement and the trackbed stiffness after the last cycle.
 The faster scheme is the pad spheres' moments of inertia scaled
-(solver.pad_rotational_inertia_scale, --scale) or, with --safety, a larger step safety factor
-(solver.timestep_safety; the exact scheme keeps the default, 0.5). The scheme passes when, for
-both quantities, the 90 % confidence interval of the mean per-bed difference (scaled - exact,
-Student t) lies within +-0.5 of the seed-to-seed standard deviation of the exact runs.
+(solver.pad_rotational_inertia_scale, --scale), with --safety a larger step safety factor
+(solver.timestep_safety; the exact scheme keeps the default, 0.5), or with
+--asperity-mass-scale (breakage runs, --breakage asperity) the bonded asperities' mass and
+moments scaled (solver.asperity_mass_scale); a breakage study also compares the last cycle's
+peak bond utilisation. The scheme passes when, for every quantity, the 90 % confidence interval
+of the mean per-bed difference (scaled - exact, Student t) lies within +-0.5 of the seed-to-seed
+standard deviation of the exact runs.
 
 Usage: tools/validation/inertia_scaling.py [--boxdem build/service/boxdem] [--preset tiny]
-           [--pad soft] [--cycles 1] [--seeds 1-20] [--scale 4 | --safety 0.8] [--jobs 2]
-           [--out DIR]
+           [--pad soft] [--cycles 1] [--seeds 1-20] [--scale 4 | --safety 0.8 |
+           --breakage asperity --asperity-mass-scale 25] [--jobs 2] [--out DIR]
 Writes DIR/runs.json (every run's summary figures) and DIR/verdict.json, and prints a table.
 Runs already in DIR (same spec) are reused, so an interrupted study continues where it stopped.
 """
@@ -62,6 +65,8 @@ def one_seed(args, seed):
     os.makedirs(d, exist_ok=True)
     bed = os.path.join(d, "bed.h5")
     bed_spec = {"preset": args.preset, "seed": seed}
+    if args.breakage != "none":
+        bed_spec["breakage"] = args.breakage
     spec = os.path.join(d, "bed.json")
     stale = True
     if os.path.exists(bed) and os.path.exists(spec):
@@ -78,6 +83,8 @@ def one_seed(args, seed):
         summary_file = os.path.join(d, f"{name}.summary.json")
         spec = {"preset": args.preset, "seed": seed, "pad": args.pad, "cycles": args.cycles,
                 "solver": solver}
+        if args.breakage != "none":
+            spec["breakage"] = args.breakage
         if os.path.exists(summary_file):
             with open(summary_file) as f:
                 cached = json.load(f)
@@ -111,6 +118,8 @@ def one_seed(args, seed):
             "wall_time_s": wall,
             "steps_by_timestep_limit": s["run"]["steps_by_timestep_limit"],
             "gave_way": any(w.startswith(missed) for w in s["warnings"]),
+            "max_bond_utilisation": last.get("max_bond_utilisation"),
+            "broken_asperities": last.get("broken_asperities"),
         }
         with open(summary_file, "w") as f:
             json.dump({"spec": spec, "figures": figures}, f)
@@ -122,6 +131,8 @@ def faster_solver(args):
     """The job spec's solver object of the faster scheme ("scaled" in the files)."""
     if args.safety is not None:
         return {"timestep_safety": args.safety}
+    if args.asperity_mass_scale is not None:
+        return {"asperity_mass_scale": args.asperity_mass_scale}
     return {"pad_rotational_inertia_scale": args.scale}
 
 
@@ -139,8 +150,8 @@ def carried(figures):
 
 
 def verdict(rows, key, carried_only=False):
-    pairs = [(r["exact"][key], r["scaled"][key]) for r in rows
-             if r["exact"][key] is not None and r["scaled"][key] is not None and
+    pairs = [(r["exact"].get(key), r["scaled"].get(key)) for r in rows
+             if r["exact"].get(key) is not None and r["scaled"].get(key) is not None and
              (not carried_only or (carried(r["exact"]) and carried(r["scaled"])))]
     n = len(pairs)
     out = {"quantity": key, "beds": n, "beds_that_carried_the_load_only": carried_only}
@@ -174,10 +185,15 @@ def main():
     ap.add_argument("--scale", type=float, default=4.0)
     ap.add_argument("--safety", type=float, default=None,
                     help="compare this step safety factor with the default 0.5 instead")
+    ap.add_argument("--breakage", default="none", help="the spec's breakage (asperity)")
+    ap.add_argument("--asperity-mass-scale", type=float, default=None,
+                    help="compare this solver.asperity_mass_scale with 1 (breakage runs)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default="/tmp/inertia_scaling")
     args = ap.parse_args()
     args.boxdem = os.path.abspath(args.boxdem)
+    if args.asperity_mass_scale is not None and args.breakage == "none":
+        ap.error("--asperity-mass-scale needs --breakage asperity")
     os.makedirs(args.out, exist_ok=True)
     seeds = seeds_from(args.seeds)
     rows = []
@@ -202,7 +218,13 @@ def main():
               "faster_scheme": faster_solver(args),
               "seeds": seeds, "steps_ratio_exact_over_scaled": steps_ratio,
               "wall_ratio_exact_over_scaled": wall_ratio,
+              "breakage": args.breakage,
               "verdicts": [verdict(rows, "settlement_mm"), verdict(rows, "stiffness_kN_per_mm")]}
+    if args.breakage != "none":
+        result["verdicts"].append(verdict(rows, "max_bond_utilisation"))
+        result["broken_asperities"] = {
+            name: sum(r[name].get("broken_asperities") or 0 for r in rows)
+            for name in ("exact", "scaled")}
     result["pass"] = all(v["pass"] for v in result["verdicts"])
     # The same on the beds where both runs carried the load (a bed that gives way is chaotic:
     # any change of the arithmetic sends it down another path). Informative; the verdict is the
