@@ -1189,6 +1189,12 @@ void World::set_inertial_mass(std::uint32_t b, double mass, const Vec3& principa
   bodies_.L[b] = R * principal_inertia.cwiseProduct(R.transpose() * bodies_.omega[b]);
 }
 
+void World::set_gravity_mass(std::uint32_t b, double mass) {
+  if (b >= bodies_.size()) throw std::invalid_argument("set_gravity_mass: no such body");
+  if (!(mass > 0.0)) throw std::invalid_argument("set_gravity_mass: mass must be positive");
+  bodies_.gravity_mass[b] = mass;
+}
+
 void World::refresh_omega(std::uint32_t b) {
   const Mat3 R = bodies_.q[b].toRotationMatrix();
   const Vec3 Lb = R.transpose() * bodies_.L[b];

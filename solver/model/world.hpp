@@ -313,6 +313,8 @@ class World {
   // velocity and angular velocity: density scaling of bodies whose own stiff springs would
   // otherwise set the step. Throws on a non-positive mass or moment.
   void set_inertial_mass(std::uint32_t b, double mass, const Vec3& principal_inertia);
+  // The mass gravity pulls on (positive).
+  void set_gravity_mass(std::uint32_t b, double mass);
   // Ratio of mean |unbalanced force| to mean |contact force| over bodies of `group` (-1: all):
   // PFC's equilibrium measure.
   double mean_force_ratio(std::int32_t group = -1) const;

@@ -382,8 +382,11 @@ int BoxTest::zone_of(const Vec3& x) const {
 // sqrt(s); its weight stays true. The bond's quasi-static load is the force the ball passes on
 // from its contacts, which does not depend on the ball's mass; what the scaling changes is the
 // inertial force m a the bond adds, and the ball's response to a contact's onset. A released
-// ball gets its true mass back, since it is then a free fragment whose fall and bounces are
-// inertial.
+// ball keeps the scaled inertia and from then on weighs as much (a density-scaled fragment that
+// falls at g; at s = 25 a 2 mm fragment weighs 0.03 N instead of 0.001 N). Giving it its true
+// mass back instead would hand the step to the fragment: wedged between loaded stones its Hertz
+// contact (some 2.5e8 N/m at 1 kN) is stiffer than its bond was, and on the paper-scale bed the
+// step fell from 8.7e-7 s to 2.6e-7 s at the first break.
 void BoxTest::scale_asperities() {
   const double s = spec_.solver.asperity_mass_scale;
   asperity_scaled_.assign(world_.bodies().size(), 0);
@@ -402,7 +405,6 @@ void BoxTest::scale_asperities() {
 
 void BoxTest::collect_breaks(double t) {
   const auto& events = world_.bond_events();
-  const double s = spec_.solver.asperity_mass_scale;
   for (; bond_events_seen_ < events.size(); ++bond_events_seen_) {
     const BondEvent& e = events[bond_events_seen_];
     if (!e.wall) {
@@ -410,8 +412,7 @@ void BoxTest::collect_breaks(double t) {
         const std::uint32_t body = world_.pebbles().body[p];
         if (body < asperity_scaled_.size() && asperity_scaled_[body]) {
           asperity_scaled_[body] = 0;
-          const Bodies& bd = world_.bodies();
-          world_.set_inertial_mass(body, bd.gravity_mass[body], bd.inertia[body] / s);
+          world_.set_gravity_mass(body, world_.bodies().mass[body]);
         }
       }
     }

@@ -35,8 +35,8 @@ struct SolverSpec {
   // The faster scheme of issue 8 item 3, off (1) by default: the pad spheres' moments of inertia
   // times this, their mass true (scenario::PadSpec::rotational_inertia_scale).
   double pad_rotational_inertia_scale = 1.0;
-  // Breakage runs: each bonded asperity ball's mass and moments times this, its weight true, its
-  // true mass back once its bond breaks (scenario::BoxTest::scale_asperities). 1: exact.
+  // Breakage runs: each bonded asperity ball's mass and moments times this, its weight true while
+  // bonded and scaled alike once released (scenario::BoxTest::scale_asperities). 1: exact.
   double asperity_mass_scale = 1.0;
 };
 

@@ -196,9 +196,9 @@ TEST_F(BreakageSmoke, RunsAndReportsBreaksWithoutAndWithPad) {
 }
 
 // solver.asperity_mass_scale in the box: every bonded asperity carries the scaled mass and
-// moments, a released one its true mass again, the weight is the true one throughout, and a run
+// moments with its true weight, a released one weighs its scaled mass, and a run
 // resumed from a checkpoint taken after breaks ends bit-identical to the one that went on.
-TEST_F(BreakageSmoke, ScaledAsperitiesGetTheirTrueMassAtTheBreakAndResume) {
+TEST_F(BreakageSmoke, ScaledAsperitiesKeepTheirInertiaWhenReleasedAndResume) {
   constexpr double kScale = 25.0;
   json given = base_spec();
   given["cycles"] = 1;
@@ -223,15 +223,19 @@ TEST_F(BreakageSmoke, ScaledAsperitiesGetTheirTrueMassAtTheBreakAndResume) {
       EXPECT_DOUBLE_EQ(bd.mass[asp], kScale * bd.gravity_mass[asp]) << "bond " << i;
       ++scaled;
     } else {
-      EXPECT_DOUBLE_EQ(bd.mass[asp], bd.gravity_mass[asp]) << "bond " << i;
+      EXPECT_EQ(bd.mass[asp], bd.gravity_mass[asp]) << "bond " << i;
       ++released;
     }
+    // The moments stay scaled (a sphere's, 0.4 m r^2 of its inertial mass).
+    const double r = w.pebbles().radius[w.bond_b(i)];
+    EXPECT_NEAR(bd.inertia[asp].x() / (0.4 * bd.mass[asp] * r * r), 1.0, 1e-12) << i;
   }
   EXPECT_EQ(released, a.record().breaks.size());
   EXPECT_GT(released, 0u) << "nothing broke: the release went untested";
   EXPECT_EQ(a.record().asperities_mass_scaled, scaled + released);
   EXPECT_EQ(scaled + released, 2 * a.record().ballast_particles);
-  // The run's weight is the true one (the spec without scaling reports the same).
+  // The run's weight is the true one before any break (the spec without scaling reports the
+  // same).
   scenario::BoxTest exact(spec::parse_job_spec(base_spec()), *bed_);
   EXPECT_EQ(a.record().ballast_weight_N, exact.record().ballast_weight_N);
 

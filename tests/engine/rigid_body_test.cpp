@@ -119,6 +119,13 @@ TEST(ScaledInertia, FallsAtTrueWeightOverScaledMassAndKeepsItsMotion) {
   EXPECT_NEAR(w.bodies().omega[b].z(), 2.0, 1e-12);
   EXPECT_THROW(w.set_inertial_mass(b, 0.0, I_true), std::invalid_argument);
   EXPECT_THROW(w.set_inertial_mass(b + 1, m_true, I_true), std::invalid_argument);
+  // Weighing the scaled mass too (a density-scaled body), it falls at g.
+  w.set_gravity_mass(b, 25.0 * m_true);
+  EXPECT_EQ(w.total_mass(), 25.0 * m_true);
+  const double v0 = w.bodies().v[b].z();
+  w.run_steps(1000);
+  EXPECT_NEAR((w.bodies().v[b].z() - v0) / (-10.0 * 0.1), 1.0, 1e-9);
+  EXPECT_THROW(w.set_gravity_mass(b, -1.0), std::invalid_argument);
 }
 
 TEST(LocalDamping, SpringLosesSpeedEachHalfCycle) {
