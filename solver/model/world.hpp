@@ -37,8 +37,8 @@ struct Bodies {
   std::vector<Vec3> omega;           // angular velocity, world frame (at the half step)
   std::vector<double> mass;          // inertial mass
   std::vector<Vec3> inertia;         // principal moments, body frame
-  std::vector<double> gravity_mass;  // what gravity pulls on: the true mass, even where the
-                                     // inertial one is scaled (set_inertial_mass)
+  std::vector<double> gravity_mass;  // what gravity pulls on: the created mass, which
+                                     // set_inertial_mass leaves (set_gravity_mass sets it)
   std::vector<Vec3> force;           // contact + bond force of the current step
   std::vector<Vec3> torque;
   std::vector<std::uint8_t> flags;
@@ -306,8 +306,7 @@ class World {
   // Active contacts of the last step, pebble-pebble first then pebble-wall, in a fixed order.
   std::vector<ContactView> contacts() const;
   std::size_t active_contacts() const;
-  // Sum over bodies of mass.
-  // Sum of the true (gravitational) masses.
+  // Sum of the masses gravity pulls on (gravity_mass).
   double total_mass(std::int32_t group = -1) const;
   // Gives body b a new inertial mass and principal moments, keeping its weight (gravity_mass),
   // velocity and angular velocity: density scaling of bodies whose own stiff springs would

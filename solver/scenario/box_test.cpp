@@ -589,8 +589,8 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
 // ---- checkpoints -------------------------------------------------------------------------------
 
 namespace {
-constexpr std::uint32_t kBoxStateVersion =
-    6;  // 5: bond utilisation, zone codes; 6: asperity scaling
+// 5: bond utilisation, zone codes; 6: asperity scaling.
+constexpr std::uint32_t kBoxStateVersion = 6;
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
   w.put_vector(s.t_s);

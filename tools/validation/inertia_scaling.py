@@ -8,13 +8,14 @@ The faster scheme is the pad spheres' moments of inertia scaled
 (solver.timestep_safety; the exact scheme keeps the default, 0.5), or with
 --asperity-mass-scale (breakage runs, --breakage asperity) the bonded asperities' mass and
 moments scaled (solver.asperity_mass_scale); a breakage study also compares the last cycle's
-peak bond utilisation. The scheme passes when, for every quantity, the 90 % confidence interval
-of the mean per-bed difference (scaled - exact, Student t) lies within +-0.5 of the seed-to-seed
-standard deviation of the exact runs.
+peak bond utilisation and, where any broke, the broken asperities. The scheme passes when, for
+every quantity, the 90 % confidence interval of the mean per-bed difference (scaled - exact,
+Student t) lies within +-0.5 of the seed-to-seed standard deviation of the exact runs.
 
 Usage: tools/validation/inertia_scaling.py [--boxdem build/service/boxdem] [--preset tiny]
            [--pad soft] [--cycles 1] [--seeds 1-20] [--scale 4 | --safety 0.8 |
-           --breakage asperity --asperity-mass-scale 25] [--jobs 2] [--out DIR]
+           --breakage asperity --asperity-mass-scale 25 [--asperity-strength 5e7]] [--jobs 2]
+           [--out DIR]
 Writes DIR/runs.json (every run's summary figures) and DIR/verdict.json, and prints a table.
 Runs already in DIR (same spec) are reused, so an interrupted study continues where it stopped.
 """
@@ -67,6 +68,9 @@ def one_seed(args, seed):
     bed_spec = {"preset": args.preset, "seed": seed}
     if args.breakage != "none":
         bed_spec["breakage"] = args.breakage
+    if args.asperity_strength is not None:
+        bed_spec["asperity"] = {"bond_tensile_strength_Pa": args.asperity_strength,
+                                "bond_shear_strength_Pa": args.asperity_strength}
     spec = os.path.join(d, "bed.json")
     stale = True
     if os.path.exists(bed) and os.path.exists(spec):
@@ -85,6 +89,8 @@ def one_seed(args, seed):
                 "solver": solver}
         if args.breakage != "none":
             spec["breakage"] = args.breakage
+        if "asperity" in bed_spec:
+            spec["asperity"] = bed_spec["asperity"]
         if os.path.exists(summary_file):
             with open(summary_file) as f:
                 cached = json.load(f)
@@ -188,6 +194,8 @@ def main():
     ap.add_argument("--breakage", default="none", help="the spec's breakage (asperity)")
     ap.add_argument("--asperity-mass-scale", type=float, default=None,
                     help="compare this solver.asperity_mass_scale with 1 (breakage runs)")
+    ap.add_argument("--asperity-strength", type=float, default=None,
+                    help="the asperity bonds' tensile and shear strength, Pa (Table 5: 5e8)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default="/tmp/inertia_scaling")
     args = ap.parse_args()
@@ -218,10 +226,14 @@ def main():
               "faster_scheme": faster_solver(args),
               "seeds": seeds, "steps_ratio_exact_over_scaled": steps_ratio,
               "wall_ratio_exact_over_scaled": wall_ratio,
-              "breakage": args.breakage,
+              "breakage": args.breakage, "asperity_strength_Pa": args.asperity_strength,
               "verdicts": [verdict(rows, "settlement_mm"), verdict(rows, "stiffness_kN_per_mm")]}
     if args.breakage != "none":
         result["verdicts"].append(verdict(rows, "max_bond_utilisation"))
+        # Beds where nothing breaks in either scheme agree trivially; the count is judged only
+        # where some broke.
+        if any(r[name].get("broken_asperities") for r in rows for name in ("exact", "scaled")):
+            result["verdicts"].append(verdict(rows, "broken_asperities"))
         result["broken_asperities"] = {
             name: sum(r[name].get("broken_asperities") or 0 for r in rows)
             for name in ("exact", "scaled")}
