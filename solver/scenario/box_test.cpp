@@ -383,21 +383,21 @@ int BoxTest::zone_of(const Vec3& x) const {
 // from its contacts, which does not depend on the ball's mass; what the scaling changes is the
 // inertial force m a the bond adds, and the ball's response to a contact's onset. A released
 // ball keeps the scaled inertia and from then on weighs as much (a density-scaled fragment that
-// falls at g; at s = 25 a 2 mm fragment weighs 0.03 N instead of 0.001 N). Giving it its true
+// falls at g; at s = 25 a 2 mm fragment weighs 0.025 N instead of 0.001 N). Giving it its true
 // mass back instead would hand the step to the fragment: wedged between loaded stones its Hertz
 // contact (some 2.5e8 N/m at 1 kN) is stiffer than its bond was, and on the paper-scale bed the
 // step fell from 8.7e-7 s to 2.6e-7 s at the first break.
+// A body whose inertial mass differs from its weight's is an asperity still scaled; no other
+// body in the box has one, so that is the only record kept (and checkpointed, by the World).
 void BoxTest::scale_asperities() {
   const double s = spec_.solver.asperity_mass_scale;
-  asperity_scaled_.assign(world_.bodies().size(), 0);
   if (s == 1.0) return;
   const Bodies& bd = world_.bodies();
   for (std::uint32_t i = 0; i < world_.bonds(); ++i) {
     const std::uint32_t ba = world_.pebbles().body[world_.bond_a(i)];
     const std::uint32_t bb = world_.pebbles().body[world_.bond_b(i)];
     const std::uint32_t asp = bd.mass[ba] < bd.mass[bb] ? ba : bb;
-    if (asperity_scaled_[asp]) continue;
-    asperity_scaled_[asp] = 1;
+    if (bd.mass[asp] != bd.gravity_mass[asp]) continue;
     world_.set_inertial_mass(asp, s * bd.mass[asp], s * bd.inertia[asp]);
     ++record_.asperities_mass_scaled;
   }
@@ -410,10 +410,8 @@ void BoxTest::collect_breaks(double t) {
     if (!e.wall) {
       for (const std::uint32_t p : {e.a, e.b}) {
         const std::uint32_t body = world_.pebbles().body[p];
-        if (body < asperity_scaled_.size() && asperity_scaled_[body]) {
-          asperity_scaled_[body] = 0;
-          world_.set_gravity_mass(body, world_.bodies().mass[body]);
-        }
+        const Bodies& bd = world_.bodies();
+        if (bd.mass[body] != bd.gravity_mass[body]) world_.set_gravity_mass(body, bd.mass[body]);
       }
     }
     BreakRecord r;
@@ -622,7 +620,6 @@ std::string BoxTest::save_state() const {
   w.put(walls_);
   w.put(sleeper_);
   w.put_vector(body_particle_);
-  w.put_vector(asperity_scaled_);
   w.put(pad_group_);
   w.put(pad_sphere_radius_);
   w.put_vector(pad_top_);
@@ -713,7 +710,6 @@ BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spe
   walls_ = rd.get<BoxWalls>();
   sleeper_ = rd.get<std::uint32_t>();
   body_particle_ = rd.get_vector<std::uint32_t>();
-  asperity_scaled_ = rd.get_vector<char>();
   pad_group_ = rd.get<std::int32_t>();
   pad_sphere_radius_ = rd.get<double>();
   pad_top_ = rd.get_vector<std::uint32_t>();

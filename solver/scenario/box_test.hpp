@@ -201,8 +201,6 @@ class BoxTest {
   BoxWalls walls_;
   std::uint32_t sleeper_ = 0;
   std::vector<std::uint32_t> body_particle_;  // ballast bodies -> particle id; others UINT32_MAX
-  // Asperity bodies still bonded, with their inertia scaled by solver.asperity_mass_scale.
-  std::vector<char> asperity_scaled_;
   std::int32_t pad_group_ = -1;
   double pad_sphere_radius_ = 0.0;
   std::vector<std::uint32_t> pad_top_, pad_bottom_;

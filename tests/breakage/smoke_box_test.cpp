@@ -234,10 +234,15 @@ TEST_F(BreakageSmoke, ScaledAsperitiesKeepTheirInertiaWhenReleasedAndResume) {
   EXPECT_GT(released, 0u) << "nothing broke: the release went untested";
   EXPECT_EQ(a.record().asperities_mass_scaled, scaled + released);
   EXPECT_EQ(scaled + released, 2 * a.record().ballast_particles);
-  // The run's weight is the true one before any break (the spec without scaling reports the
-  // same).
-  scenario::BoxTest exact(spec::parse_job_spec(base_spec()), *bed_);
-  EXPECT_EQ(a.record().ballast_weight_N, exact.record().ballast_weight_N);
+  // Before any break the box weighs what the exact one does, though its inertial mass is larger.
+  const scenario::BoxTest fresh(spec, *bed_);
+  const scenario::BoxTest exact(spec::parse_job_spec(base_spec()), *bed_);
+  EXPECT_EQ(fresh.world().total_mass(scenario::kBallastGroup),
+            exact.world().total_mass(scenario::kBallastGroup));
+  double inertial = 0.0, inertial_exact = 0.0;
+  for (const double m : fresh.world().bodies().mass) inertial += m;
+  for (const double m : exact.world().bodies().mass) inertial_exact += m;
+  EXPECT_GT(inertial, inertial_exact);
 
   // Resume from the first checkpoint taken after a break (the last one if none).
   std::size_t pick = checkpoints.size() - 1;
