@@ -68,7 +68,7 @@ struct Facet {
   double half_u = 0.0, half_v = 0.0;
 };
 
-// A wall is a rigid, kinematically driven object made of facets (a sleeper is one wall of five
+// A wall is a rigid, kinematically driven object made of facets (a sleeper is one wall of four
 // rectangles). A pebble has at most one contact with a wall, at the closest point over its facets,
 // so a pebble at the sleeper's edge is not pushed twice.
 struct Wall {

@@ -84,6 +84,19 @@ std::uint32_t add_sleeper_wall(World& w, const BoxGeometry& g, std::uint16_t mat
   side1.normal = Vec3::UnitY();
   side1.v = -Vec3::UnitZ();
   s.facets.push_back(side1);
+  // Closed on top: once the sleeper has sunk below the shoulders, a stone or a freed fragment can
+  // come over its side faces' top edges. Inside an open shell it fell freely until the bottom
+  // face's one-sided contact caught it from behind at an overlap of two radii and shot it down
+  // into the bed (a 0.93 mm fragment at 117 m/s, 1.1e5 N, in a paper-scale breakage run).
+  Facet top;
+  top.kind = Facet::Kind::kRect;
+  top.origin = Vec3(0, 0, 2.0 * hz);
+  top.normal = Vec3::UnitZ();
+  top.u = Vec3::UnitX();
+  top.v = Vec3::UnitY();
+  top.half_u = hx;
+  top.half_v = hy;
+  s.facets.push_back(top);
   return w.add_wall(s);
 }
 

@@ -53,7 +53,7 @@ struct BoxWalls {
 // pluviation box) with `material`.
 BoxWalls add_box_walls(World& w, const BoxGeometry& g, std::uint16_t material);
 
-// Adds the sleeper as one wall of three rectangles (bottom face and the two faces normal to y;
+// Adds the sleeper as one wall of four rectangles (bottom, top and the two faces normal to y;
 // its ends lie on the front and back walls), positioned at `bottom_z` for its bottom face. The
 // wall's position is the centre of its bottom face; moving the wall moves the sleeper.
 std::uint32_t add_sleeper_wall(World& w, const BoxGeometry& g, std::uint16_t material,

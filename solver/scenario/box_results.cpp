@@ -94,6 +94,8 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
               {"asperity_mass_scale",
                spec.breakage == "asperity" ? json(spec.solver.asperity_mass_scale) : json(nullptr)},
               {"asperities_mass_scaled", record.asperities_mass_scaled},
+              {"peak_body_speed_m_per_s", record.peak_body_speed_m_per_s},
+              {"peak_body_speed_t_s", record.peak_body_speed_t_s},
               {"broken_bonds_total", record.breaks.size()},
               {"code_version", version_string()}};
   return {{"cycles", cycles}, {"run", run}, {"warnings", record.warnings}};

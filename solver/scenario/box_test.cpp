@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <set>
 
@@ -42,6 +43,27 @@ double wall_normal(const Wall& w, int axis, double sign) {
   return sign * w.force[axis];
 }
 
+// The body a blow-up starts from is the one to look at: which kind it is (a stone, an asperity
+// still bonded and scaled, a released fragment, a pad sphere) usually names the cause.
+std::string describe_fastest_body(const World& w) {
+  const Bodies& bd = w.bodies();
+  if (bd.size() == 0) return "no bodies";
+  std::size_t f = 0;
+  for (std::size_t b = 1; b < bd.size(); ++b)
+    if (bd.v[b].squaredNorm() > bd.v[f].squaredNorm()) f = b;
+  const std::uint32_t p0 = bd.pebble_begin[f], p1 = bd.pebble_begin[f + 1];
+  double r = 0.0;
+  for (std::uint32_t p = p0; p < p1; ++p) r = std::max(r, w.pebbles().radius[p]);
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "body %zu (group %d, %u pebbles, largest radius %.3g mm, mass %.3g kg, weighing "
+                "as %.3g kg) at (%.4f, %.4f, %.4f) m, speed %.4g m/s, spin %.4g rad/s, contact "
+                "and bond force %.4g N",
+                f, bd.group[f], p1 - p0, r * 1e3, bd.mass[f], bd.gravity_mass[f], bd.x[f].x(),
+                bd.x[f].y(), bd.x[f].z(), bd.v[f].norm(), bd.omega[f].norm(), bd.force[f].norm());
+  return buf;
+}
+
 }  // namespace
 
 BoxTest::BoxTest(const spec::JobSpec& spec, const std::filesystem::path& sample_file)
@@ -65,6 +87,7 @@ void BoxTest::setup(const std::filesystem::path& sample_file) {
         world_.bodies().pebble_begin[b + 1] - world_.bodies().pebble_begin[b];
   }
   record_.ballast_weight_N = world_.total_mass(kBallastGroup) * kGravity;
+  // Before the pad is attached, so that every bond in the World is an asperity's.
   scale_asperities();
 
   if (spec_.walls.rigid) {
@@ -181,7 +204,11 @@ void BoxTest::interface_counts(int& particles, int& contacts) const {
   for (const auto& c : world_.contacts()) {
     std::uint32_t ballast_pebble = UINT32_MAX;
     if (c.wall) {
-      if (c.b == sleeper_ && bodies.group[pebbles.body[c.a]] == kBallastGroup) ballast_pebble = c.a;
+      // A stone lying on the sleeper's top (the normal, pebble into wall, points down) is not
+      // at the interface.
+      if (c.b == sleeper_ && bodies.group[pebbles.body[c.a]] == kBallastGroup &&
+          c.normal.z() > -0.5)
+        ballast_pebble = c.a;
     } else if (pad_group_ >= 0) {
       const auto ga = bodies.group[pebbles.body[c.a]], gb = bodies.group[pebbles.body[c.b]];
       if (ga == kBallastGroup && gb == pad_group_) ballast_pebble = c.a;
@@ -533,10 +560,15 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
       }
       control.on_progress(p);
     }
+    if (world_.max_speed() > record_.peak_body_speed_m_per_s) {
+      record_.peak_body_speed_m_per_s = world_.max_speed();
+      record_.peak_body_speed_t_s = loading_started_ ? tw - t0_ : tw - seating_end;
+    }
     if (!std::isfinite(sleeper_force()) || world_.max_speed() > 1e3) {
       throw SolverError("the box test became unstable at t = " + std::to_string(tw) +
                         " s (max speed " + std::to_string(world_.max_speed()) +
-                        " m/s); reduce solver.timestep_safety or solver.timestep_max_s");
+                        " m/s; fastest: " + describe_fastest_body(world_) +
+                        "); reduce solver.timestep_safety or solver.timestep_max_s");
     }
   }
   record_.sim_time_s = world_.time();
@@ -587,8 +619,10 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
 // ---- checkpoints -------------------------------------------------------------------------------
 
 namespace {
-// 5: bond utilisation, zone codes; 6: asperity scaling.
-constexpr std::uint32_t kBoxStateVersion = 6;
+// 5: bond utilisation, zone codes; 6: asperity scaling; 7: no per-body scaled-asperity flag
+// (6's builds wrote one, so their checkpoints must be refused, not misread), the peak body
+// speed, and a sleeper closed on top (its wall is in the World's state).
+constexpr std::uint32_t kBoxStateVersion = 7;
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
   w.put_vector(s.t_s);
@@ -693,6 +727,8 @@ std::string BoxTest::save_state() const {
   w.put(r.pad_peak_overlap_ratio);
   w.put(r.pad_peak_lattice_overlap_ratio);
   w.put<std::uint64_t>(r.asperities_mass_scaled);
+  w.put(r.peak_body_speed_m_per_s);
+  w.put(r.peak_body_speed_t_s);
   w.put<std::uint64_t>(r.warnings.size());
   for (const auto& s : r.warnings) w.put_string(s);
   w.put_string(to_json(r.bed).dump());
@@ -787,6 +823,8 @@ BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spe
   r.pad_peak_overlap_ratio = rd.get<double>();
   r.pad_peak_lattice_overlap_ratio = rd.get<double>();
   r.asperities_mass_scaled = rd.get<std::uint64_t>();
+  r.peak_body_speed_m_per_s = rd.get<double>();
+  r.peak_body_speed_t_s = rd.get<double>();
   const auto nw = rd.get<std::uint64_t>();
   for (std::uint64_t i = 0; i < nw; ++i) r.warnings.push_back(rd.get_string());
   r.bed = statistics_from_json(nlohmann::json::parse(rd.get_string()));

@@ -134,6 +134,11 @@ struct BoxTestRecord {
   double pad_peak_overlap_ratio = 0.0;
   double pad_peak_lattice_overlap_ratio = 0.0;
   std::size_t asperities_mass_scaled = 0;  // bodies given solver.asperity_mass_scale
+  // The fastest any body moved, and when (on the loading clock: negative while seating). The
+  // servo moves the sleeper at most 1 m/s, so far more than that is a fragment's release or a
+  // contact that caught a pebble deep.
+  double peak_body_speed_m_per_s = 0.0;
+  double peak_body_speed_t_s = 0.0;
   std::vector<std::string> warnings;
   BedStatistics bed;
   nlohmann::json pad;  // the pad actually built (or null)

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -253,6 +254,17 @@ TEST_F(BreakageSmoke, ScaledAsperitiesKeepTheirInertiaWhenReleasedAndResume) {
     }
   }
   ASSERT_FALSE(checkpoints.empty());
+  // Builds with box state version 6 checkpointed a per-body flag this one does not read: their
+  // checkpoints must be refused by name, not parsed as if the layout were the same.
+  std::string older = checkpoints[pick];
+  const std::uint32_t six = 6;
+  std::memcpy(older.data() + 4, &six, sizeof six);
+  try {
+    scenario::BoxTest refused(spec, older);
+    ADD_FAILURE() << "a version-6 checkpoint was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "checkpoint version differs");
+  }
   scenario::BoxTest b(spec, checkpoints[pick]);
   ASSERT_EQ(b.run({}), scenario::BoxTestOutcome::kCompleted);
   EXPECT_EQ(b.record().breaks.size(), a.record().breaks.size());
