@@ -85,9 +85,10 @@ std::uint32_t add_sleeper_wall(World& w, const BoxGeometry& g, std::uint16_t mat
   side1.v = -Vec3::UnitZ();
   s.facets.push_back(side1);
   // Closed on top: once the sleeper has sunk below the shoulders, a stone or a freed fragment can
-  // come over its side faces' top edges. Inside an open shell it fell freely until the bottom
+  // get in over its side faces' top edges. Inside an open shell one fell freely until the bottom
   // face's one-sided contact caught it from behind at an overlap of two radii and shot it down
-  // into the bed (a 0.93 mm fragment at 117 m/s, 1.1e5 N, in a paper-scale breakage run).
+  // into the bed (a 0.93 mm fragment, 1.2e5 N, 65-194 m/s in four steps, in a paper-scale
+  // breakage run).
   Facet top;
   top.kind = Facet::Kind::kRect;
   top.origin = Vec3(0, 0, 2.0 * hz);
