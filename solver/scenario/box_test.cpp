@@ -475,6 +475,12 @@ void BoxTest::take_bond_utilisation() {
 
 BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
   const auto wall_start = std::chrono::steady_clock::now();
+  segment_start_ = wall_start;
+  const auto end_segment = [&] {
+    record_.wall_time_s +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    segment_start_.reset();
+  };
   auto last_progress = wall_start;
   const spec::LoadSpec& l = spec_.load;
   const double period = 1.0 / l.frequency_Hz;
@@ -487,9 +493,13 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
   std::uint64_t n = 0;
   while (!done_) {
     if ((n & 63u) == 0) {
-      if (control.cancel && control.cancel->load()) return BoxTestOutcome::kCancelled;
+      if (control.cancel && control.cancel->load()) {
+        end_segment();
+        return BoxTestOutcome::kCancelled;
+      }
       if (control.stop && control.stop->load()) {
         if (control.on_checkpoint) control.on_checkpoint(save_state());
+        end_segment();
         return BoxTestOutcome::kStopped;
       }
     }
@@ -573,8 +583,7 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
   }
   record_.sim_time_s = world_.time();
   record_.steps_by_limit = world_.steps_by_limit();
-  record_.wall_time_s +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  end_segment();
   // Half a radius of overlap between two pad spheres means the lattice no longer holds its
   // geometry. A dent of more than a radius at the interface means a stone or the sleeper face
   // reached past a pad sphere's centre: the soft interface spring was overloaded there, which the
@@ -621,8 +630,9 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
 namespace {
 // 5: bond utilisation, zone codes; 6: asperity scaling; 7: no per-body scaled-asperity flag
 // (6's builds wrote one, so their checkpoints must be refused, not misread), the peak body
-// speed, and a sleeper closed on top (its wall is in the World's state).
-constexpr std::uint32_t kBoxStateVersion = 7;
+// speed, and a sleeper closed on top (its wall is in the World's state); 8: the wall time of
+// the segment in progress, and no unused loading wall time.
+constexpr std::uint32_t kBoxStateVersion = 8;
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
   w.put_vector(s.t_s);
@@ -719,8 +729,11 @@ std::string BoxTest::save_state() const {
   w.put(r.dt_max_s);
   w.put(r.steps_by_limit);
   w.put(r.steps);
-  w.put(r.wall_time_s);
-  w.put(r.loading_wall_time_s);
+  // A stop returns from run() before its segment is added, so the running segment goes in here.
+  w.put(r.wall_time_s + (segment_start_ ? std::chrono::duration<double>(
+                                              std::chrono::steady_clock::now() - *segment_start_)
+                                              .count()
+                                        : 0.0));
   w.put(r.sim_time_s);
   w.put(r.pad_lattice_collapsed);
   w.put(r.pad_peak_compression_m);
@@ -816,7 +829,6 @@ BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spe
   r.steps_by_limit = rd.get<std::array<std::uint64_t, kStepLimitCount>>();
   r.steps = rd.get<std::uint64_t>();
   r.wall_time_s = rd.get<double>();
-  r.loading_wall_time_s = rd.get<double>();
   r.sim_time_s = rd.get<double>();
   r.pad_lattice_collapsed = rd.get<bool>();
   r.pad_peak_compression_m = rd.get<double>();

@@ -18,8 +18,10 @@
 #pragma once
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -126,8 +128,7 @@ struct BoxTestRecord {
   double dt_min_s = 0.0, dt_max_s = 0.0;
   std::array<std::uint64_t, kStepLimitCount> steps_by_limit{};  // indexed by StepLimit
   std::uint64_t steps = 0;
-  double wall_time_s = 0.0;
-  double loading_wall_time_s = 0.0;
+  double wall_time_s = 0.0;  // over every segment of a resumed run
   double sim_time_s = 0.0;
   bool pad_lattice_collapsed = false;
   double pad_peak_compression_m = 0.0;
@@ -228,6 +229,9 @@ class BoxTest {
   bool peak_instant_done_ = false;
   std::size_t bond_events_seen_ = 0;
   double next_checkpoint_t_ = 0.0;
+  // While run() is in progress: when its segment began, so that a checkpoint carries the wall
+  // time spent so far (record_.wall_time_s holds only the segments already finished).
+  std::optional<std::chrono::steady_clock::time_point> segment_start_;
 };
 
 }  // namespace boxdem::scenario

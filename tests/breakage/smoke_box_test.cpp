@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -208,11 +209,18 @@ TEST_F(BreakageSmoke, ScaledAsperitiesKeepTheirInertiaWhenReleasedAndResume) {
   scenario::BoxTest a(spec, *bed_);
   std::vector<std::string> checkpoints;
   std::vector<std::size_t> breaks_at_checkpoint;
+  std::vector<double> wall_at_checkpoint;
+  using Clock = std::chrono::steady_clock;
+  const auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
   scenario::BoxTestControl c;
   c.checkpoint_interval_s = 0.1;
+  const auto a_start = Clock::now();
   c.on_checkpoint = [&](const std::string& bytes) {
     checkpoints.push_back(bytes);
     breaks_at_checkpoint.push_back(a.record().breaks.size());
+    wall_at_checkpoint.push_back(seconds_since(a_start));
   };
   ASSERT_EQ(a.run(c), scenario::BoxTestOutcome::kCompleted);
   const World& w = a.world();
@@ -254,19 +262,25 @@ TEST_F(BreakageSmoke, ScaledAsperitiesKeepTheirInertiaWhenReleasedAndResume) {
     }
   }
   ASSERT_FALSE(checkpoints.empty());
-  // Builds with box state version 6 checkpointed a per-body flag this one does not read: their
+  // Builds with box state version 7 checkpointed a field this one does not read: their
   // checkpoints must be refused by name, not parsed as if the layout were the same.
   std::string older = checkpoints[pick];
-  const std::uint32_t six = 6;
-  std::memcpy(older.data() + 4, &six, sizeof six);
+  const std::uint32_t seven = 7;
+  std::memcpy(older.data() + 4, &seven, sizeof seven);
   try {
     scenario::BoxTest refused(spec, older);
-    ADD_FAILURE() << "a version-6 checkpoint was accepted";
+    ADD_FAILURE() << "a version-7 checkpoint was accepted";
   } catch (const std::runtime_error& e) {
     EXPECT_STREQ(e.what(), "checkpoint version differs");
   }
   scenario::BoxTest b(spec, checkpoints[pick]);
+  const auto b_start = Clock::now();
   ASSERT_EQ(b.run({}), scenario::BoxTestOutcome::kCompleted);
+  // The resumed run's wall time counts the first segment up to its checkpoint, not only its own.
+  const double b_wall = seconds_since(b_start);
+  EXPECT_NEAR(b.record().wall_time_s - b_wall, wall_at_checkpoint[pick],
+              0.05 + 0.02 * wall_at_checkpoint[pick])
+      << "resumed " << b.record().wall_time_s << " s, its own segment " << b_wall << " s";
   EXPECT_EQ(b.record().breaks.size(), a.record().breaks.size());
   EXPECT_EQ(b.record().asperities_mass_scaled, a.record().asperities_mass_scaled);
   EXPECT_EQ(b.world().bodies().mass, bd.mass);

@@ -13,8 +13,9 @@ one-sided binomial test; one run, so this is counting noise only, not seed-to-se
 The zones are the solver's (BoxTest::zone_of): with the band |y - sleeper| within one stone
 (0.04 m, scaled with the sleeper's width), zone 0 is the band from one stone below the sleeper
 (or pad) bottom upwards, zone 1 the band deeper down, zone 2 the rest. The solver classifies a
-break where it happens; for the population the sleeper (or pad) bottom is taken as the highest
-ballast pebble top beneath the sleeper's footprint on the snapshot: that pebble touches it.
+break where it happens; for the population the sleeper bottom is taken as the highest ballast
+pebble top beneath the sleeper's footprint on the snapshot (that pebble touches it), and the pad
+bottom as the lowest pad sphere's bottom.
 Needs h5py, numpy and matplotlib (Debian: python3-h5py python3-matplotlib).
 """
 import json
@@ -97,6 +98,11 @@ def main():
     foot = ballast[body] & (ppos[:, 0] >= x_lo) & (ppos[:, 0] <= x_hi)
     foot &= (ppos[:, 1] >= y_lo) & (ppos[:, 1] <= y_hi)
     sleeper_bottom = float(np.max(ppos[foot, 2] + prad[foot]))
+    # With a pad, stones that pressed into it would put that estimate inside the pad; the pad's
+    # lowest sphere bottom is where the solver puts it (sleeper z less the pad's thickness).
+    pad = snap["group"][()][body] == 2
+    if np.any(pad):
+        sleeper_bottom = float(np.min(ppos[pad, 2] - prad[pad]))
     pop_zone = zones_of(bpos[asperity], box, sleeper_bottom)
     pop = np.array([np.sum(pop_zone == k) for k in range(3)])
 
@@ -113,8 +119,9 @@ def main():
         "pad": summary["run"].get("pad"),
         "broken_total": n,
         "asperities": int(pop.sum()),
-        "broken_per_cycle": [int(v) for v in cyc["broken_bonds"]],
-        "cumulative_by_cycle": [int(v) for v in np.cumsum(cyc["broken_bonds"])],
+        # The summary's broken_bonds is already cumulative at each cycle's end (docs/results.md).
+        "broken_per_cycle": [int(v) for v in np.diff(cyc["broken_bonds"], prepend=0)],
+        "cumulative_by_cycle": [int(v) for v in cyc["broken_bonds"]],
         "max_bond_utilisation": [float(v) for v in cyc["max_bond_utilisation"]],
         "bonds_over_half_strength": [int(v) for v in cyc["bonds_over_half_strength"]],
         "permanent_settlement_mm": [float(v) * 1e3 for v in cyc["permanent_settlement"]],
