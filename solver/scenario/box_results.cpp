@@ -188,6 +188,7 @@ void write_results(const std::filesystem::path& file, const spec::JobSpec& spec,
     io::Group g = f.require_group(p);
     g.set_attr("time", snap.t_s);
     g.set_attr("sleeper_force_N", snap.force_N);
+    g.set_attr("sleeper_bottom_z_m", snap.sleeper_bottom_z_m);
     g.write("position", snap.body_x, "m");
     std::vector<double> q;
     for (const Quat& o : snap.body_q) {

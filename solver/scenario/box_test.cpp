@@ -375,6 +375,7 @@ void BoxTest::take_snapshot(const std::string& label, double t) {
   s.label = label;
   s.t_s = t;
   s.force_N = sleeper_force();
+  s.sleeper_bottom_z_m = sleeper_bottom_z();
   const auto& bodies = world_.bodies();
   s.body_x = bodies.x;
   s.body_q = bodies.q;
@@ -392,9 +393,13 @@ void BoxTest::take_snapshot(const std::string& label, double t) {
   record_.snapshots.push_back(std::move(s));
 }
 
+double BoxTest::sleeper_bottom_z() const {
+  return world_.walls()[sleeper_].position.z() - record_.pad_thickness_m;
+}
+
 int BoxTest::zone_of(const Vec3& x) const {
   const BoxGeometry& g = spec_.box();
-  const double sleeper_bottom = world_.walls()[sleeper_].position.z() - record_.pad_thickness_m;
+  const double sleeper_bottom = sleeper_bottom_z();
   const double stone = 0.04 * (g.sleeper_y_m / BoxGeometry{}.sleeper_y_m);  // one d50, scaled
   const bool under = x.y() >= g.sleeper_y0() - stone && x.y() <= g.sleeper_y1() + stone;
   if (under && x.z() >= sleeper_bottom - stone) return 0;
@@ -631,7 +636,7 @@ namespace {
 // 5: bond utilisation, zone codes; 6: asperity scaling; 7: no per-body scaled-asperity flag
 // (6's builds wrote one, so their checkpoints must be refused, not misread), the peak body
 // speed, and a sleeper closed on top (its wall is in the World's state); 8: the wall time of
-// the segment in progress, and no unused loading wall time.
+// the segment in progress, no unused loading wall time, and each snapshot's sleeper bottom.
 constexpr std::uint32_t kBoxStateVersion = 8;
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
@@ -693,6 +698,7 @@ std::string BoxTest::save_state() const {
     w.put_string(s.label);
     w.put(s.t_s);
     w.put(s.force_N);
+    w.put(s.sleeper_bottom_z_m);
     w.put_vector(s.body_x);
     w.put_vector(s.body_q);
     w.put_vector(s.body_group);
@@ -789,6 +795,7 @@ BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spe
     s.label = rd.get_string();
     s.t_s = rd.get<double>();
     s.force_N = rd.get<double>();
+    s.sleeper_bottom_z_m = rd.get<double>();
     s.body_x = rd.get_vector<Vec3>();
     s.body_q = rd.get_vector<Quat>();
     s.body_group = rd.get_vector<std::int32_t>();

@@ -86,6 +86,7 @@ struct Snapshot {
   std::string label;  // "min_load" / "max_load" of the last cycle
   double t_s = 0.0;
   double force_N = 0.0;
+  double sleeper_bottom_z_m = 0.0;  // the sleeper's, or its pad's, bottom: the zones' reference
   std::vector<Vec3> body_x;
   std::vector<Quat> body_q;
   std::vector<std::int32_t> body_group;
@@ -192,6 +193,7 @@ class BoxTest {
   void collect_breaks(double t);
   // The zone (index into kZoneNames) a point is in.
   int zone_of(const Vec3& x) const;
+  double sleeper_bottom_z() const;  // with a pad, the pad's bottom
   // The cycle's bond utilisation into cur_, then a fresh count for the next cycle.
   void take_bond_utilisation();
   double estimate_sleeper_stiffness() const;

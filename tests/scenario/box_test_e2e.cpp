@@ -192,6 +192,46 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   EXPECT_LT(cs[k].at("stiffness_kN_per_mm").get<double>(),
             cn[k].at("stiffness_kN_per_mm").get<double>());
 
+  // Each snapshot records the sleeper's bottom (with a pad, the pad's), from which the break
+  // zones are measured. Without a pad the stones that carry the load touch it; with one, the
+  // pad's lowest spheres end there, less what the pad is compressed by or bulges.
+  const auto bottom_against_spheres = [](const fs::path& file, std::int32_t group) {
+    const io::File f = io::File::open(file, io::File::Access::kReadOnly);
+    const json box = json::parse(f.read_string("parameters/resolved_spec"))
+                         .at("bed")
+                         .at("preparation")
+                         .at("box");
+    const double x0 =
+        0.5 * (box.at("length_x_m").get<double>() - box.at("sleeper_x_m").get<double>());
+    const double y0 =
+        0.5 * (box.at("width_y_m").get<double>() - box.at("sleeper_y_m").get<double>());
+    const double x1 = x0 + box.at("sleeper_x_m").get<double>();
+    const double y1 = y0 + box.at("sleeper_y_m").get<double>();
+    const double bottom = f.open_group("particles/max_load").attr_double("sleeper_bottom_z_m");
+    const auto x = f.read<double>("particles/max_load/pebble_position");
+    const auto r = f.read<double>("particles/max_load/pebble_radius");
+    const auto body = f.read<std::int64_t>("particles/max_load/pebble_body");
+    const auto grp = f.read<std::int32_t>("particles/max_load/group");
+    double top = -1.0, low = 1e9;  // highest stone top beneath, lowest pad sphere bottom
+    for (std::size_t p = 0; p < r.data.size(); ++p) {
+      const double z = x(p, 2);
+      if (grp.data[static_cast<std::size_t>(body.data[p])] != group) continue;
+      if (group == 2) {
+        low = std::min(low, z - r.data[p]);
+      } else if (x(p, 0) >= x0 && x(p, 0) <= x1 && x(p, 1) >= y0 && x(p, 1) <= y1 && z < bottom) {
+        top = std::max(top, z + r.data[p]);
+      }
+    }
+    return group == 2 ? low - bottom : top - bottom;
+  };
+  // A stone presses into the sleeper by its contact's overlap (micrometres at these loads).
+  const double stone_gap = bottom_against_spheres(a, 1), pad_gap = bottom_against_spheres(b, 2);
+  std::printf("sleeper bottom: highest stone top %+.3g m, lowest pad sphere bottom %+.3g m\n",
+              stone_gap, pad_gap);
+  EXPECT_NEAR(stone_gap, 0.0, 2e-4);
+  // Within one pad sphere radius (1.65 mm).
+  EXPECT_NEAR(pad_gap, 0.0, 1.65e-3);
+
   // h5py reads the pad run too, and `boxdem summary` prints what the run returned.
   if (fs::exists("/usr/bin/python3")) {
     int st = 0;

@@ -13,9 +13,8 @@ one-sided binomial test; one run, so this is counting noise only, not seed-to-se
 The zones are the solver's (BoxTest::zone_of): with the band |y - sleeper| within one stone
 (0.04 m, scaled with the sleeper's width), zone 0 is the band from one stone below the sleeper
 (or pad) bottom upwards, zone 1 the band deeper down, zone 2 the rest. The solver classifies a
-break where it happens; for the population the sleeper bottom is taken as the highest ballast
-pebble top beneath the sleeper's footprint on the snapshot (that pebble touches it), and the pad
-bottom as the lowest pad sphere's bottom.
+break where it happens; for the population the sleeper (or pad) bottom is the snapshot's
+`sleeper_bottom_z_m`, or for older files an estimate (estimated_sleeper_bottom).
 Needs h5py, numpy and matplotlib (Debian: python3-h5py python3-matplotlib).
 """
 import json
@@ -66,6 +65,31 @@ def zones_of(pos, box, sleeper_bottom):
     return z
 
 
+def estimated_sleeper_bottom(snap, box, ballast, body, ppos, prad):
+    """For files written before the snapshots recorded it: with a pad, its lowest sphere's
+    bottom; without, the floor of the tallest empty band in the sleeper's footprint (the
+    sleeper), which is the top of the highest stone beneath it. Stones that rolled onto a
+    sleeper sunk below the shoulders lie above that band, so the highest stone top overall is
+    not the answer."""
+    pad = snap["group"][()][body] == 2
+    if np.any(pad):
+        return float(np.min(ppos[pad, 2] - prad[pad]))
+    x_lo = 0.5 * (box["length_x_m"] - box["sleeper_x_m"])
+    y_lo = 0.5 * (box["width_y_m"] - box["sleeper_y_m"])
+    foot = ballast[body] & (ppos[:, 0] >= x_lo) & (ppos[:, 0] <= x_lo + box["sleeper_x_m"])
+    foot &= (ppos[:, 1] >= y_lo) & (ppos[:, 1] <= y_lo + box["sleeper_y_m"])
+    lo = ppos[foot, 2] - prad[foot]
+    hi = ppos[foot, 2] + prad[foot]
+    order = np.argsort(lo)
+    # Gaps between stones inside the bed are smaller than a stone; the sleeper's is its height.
+    reach, best, floor = -np.inf, 0.5 * box["sleeper_z_m"], float(np.max(hi))
+    for i in order:
+        if reach > -np.inf and lo[i] - reach > best:
+            best, floor = lo[i] - reach, reach
+        reach = max(reach, hi[i])
+    return float(floor)
+
+
 def pos_of_breaks(br):
     return np.asarray(br.get("position", np.zeros((0, 3)))).reshape(-1, 3)
 
@@ -91,18 +115,16 @@ def main():
     ballast = snap["group"][()] == 1  # kBallastGroup; the pad is group 2
     pebbles_per_body = np.bincount(body, minlength=len(bpos))
     asperity = (pebbles_per_body == 1) & ballast
-    x_lo = 0.5 * (box["length_x_m"] - box["sleeper_x_m"])
-    x_hi = 0.5 * (box["length_x_m"] + box["sleeper_x_m"])
     y_lo = 0.5 * (box["width_y_m"] - box["sleeper_y_m"])
-    y_hi = 0.5 * (box["width_y_m"] + box["sleeper_y_m"])
-    foot = ballast[body] & (ppos[:, 0] >= x_lo) & (ppos[:, 0] <= x_hi)
-    foot &= (ppos[:, 1] >= y_lo) & (ppos[:, 1] <= y_hi)
-    sleeper_bottom = float(np.max(ppos[foot, 2] + prad[foot]))
-    # With a pad, stones that pressed into it would put that estimate inside the pad; the pad's
-    # lowest sphere bottom is where the solver puts it (sleeper z less the pad's thickness).
-    pad = snap["group"][()][body] == 2
-    if np.any(pad):
-        sleeper_bottom = float(np.min(ppos[pad, 2] - prad[pad]))
+    if "sleeper_bottom_z_m" in snap.attrs:
+        sleeper_bottom = float(snap.attrs["sleeper_bottom_z_m"])
+        bottom_from = "solver"
+    else:
+        sleeper_bottom = estimated_sleeper_bottom(snap, box, ballast, body, ppos, prad)
+        bottom_from = "estimated"
+    # Where it was when loading began (the displacement is positive downwards).
+    obs_t, obs_d = f["observables/time"][()], f["observables/sleeper_displacement"][()]
+    start_bottom = sleeper_bottom + float(np.interp(snap.attrs["time"], obs_t, obs_d))
     pop_zone = zones_of(bpos[asperity], box, sleeper_bottom)
     pop = np.array([np.sum(pop_zone == k) for k in range(3)])
 
@@ -129,6 +151,8 @@ def main():
         "break_zone_counts": [int(v) for v in counts],
         "asperity_zone_counts": [int(v) for v in pop],
         "snapshot_sleeper_bottom_z_m": sleeper_bottom,
+        "snapshot_sleeper_bottom_from": bottom_from,
+        "start_sleeper_bottom_z_m": start_bottom,
         "modes": {str(m): int(np.sum(br["mode"] == m)) for m in np.unique(br.get("mode", []))},
         "wall_time_s": summary["run"].get("wall_time_s"),
         "steps": summary["run"].get("steps"),
@@ -195,12 +219,17 @@ def main():
         axs[1].plot(pos[m, 1], pos[m, 2], "o", color=COLORS[k], ms=4, label=f"{ZONES[k]} ({counts[k]})")
     axs[1].add_patch(plt.Rectangle((y_lo, sleeper_bottom), box["sleeper_y_m"], box["sleeper_z_m"],
                                    fill=False, color="tab:blue", lw=1.5))
+    # The breaks are where they happened, mostly before the snapshot, while the sleeper was
+    # higher: its outline at the start of loading too.
+    axs[1].add_patch(plt.Rectangle((y_lo, start_bottom), box["sleeper_y_m"], box["sleeper_z_m"],
+                                   fill=False, color="tab:blue", lw=1.0, ls="--"))
     axs[1].set_xlim(0, box["width_y_m"])
     axs[1].set_ylim(0, box["height_z_m"])
     axs[1].set_aspect("equal")
     axs[1].set_xlabel("y (m)")
     axs[1].set_ylabel("z (m)")
-    axs[1].set_title("Fig. 21: where asperities broke (y-z; sleeper in blue)", fontsize=10)
+    axs[1].set_title("Fig. 21: where asperities broke (y-z; sleeper at the snapshot,\n"
+                     "dashed at the start of loading)", fontsize=10)
     axs[1].legend(fontsize=7, loc="lower left")
     w = 0.38
     axs[2].bar(np.arange(3) - w / 2, counts / max(n, 1), w, color=COLORS, label="share of breaks")
