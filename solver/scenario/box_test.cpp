@@ -393,6 +393,12 @@ void BoxTest::take_snapshot(const std::string& label, double t) {
   record_.snapshots.push_back(std::move(s));
 }
 
+double BoxTest::wall_time_so_far() const {
+  if (!segment_start_) return record_.wall_time_s;
+  return record_.wall_time_s +
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - *segment_start_).count();
+}
+
 double BoxTest::sleeper_bottom_z() const {
   return world_.walls()[sleeper_].position.z() - record_.pad_thickness_m;
 }
@@ -482,8 +488,7 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
   const auto wall_start = std::chrono::steady_clock::now();
   segment_start_ = wall_start;
   const auto end_segment = [&] {
-    record_.wall_time_s +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    record_.wall_time_s = wall_time_so_far();
     segment_start_.reset();
   };
   auto last_progress = wall_start;
@@ -735,11 +740,7 @@ std::string BoxTest::save_state() const {
   w.put(r.dt_max_s);
   w.put(r.steps_by_limit);
   w.put(r.steps);
-  // A stop returns from run() before its segment is added, so the running segment goes in here.
-  w.put(r.wall_time_s + (segment_start_ ? std::chrono::duration<double>(
-                                              std::chrono::steady_clock::now() - *segment_start_)
-                                              .count()
-                                        : 0.0));
+  w.put(wall_time_so_far());
   w.put(r.sim_time_s);
   w.put(r.pad_lattice_collapsed);
   w.put(r.pad_peak_compression_m);

@@ -194,6 +194,8 @@ class BoxTest {
   // The zone (index into kZoneNames) a point is in.
   int zone_of(const Vec3& x) const;
   double sleeper_bottom_z() const;  // with a pad, the pad's bottom
+  // record_.wall_time_s plus the segment in progress: a stop checkpoints before run() returns.
+  double wall_time_so_far() const;
   // The cycle's bond utilisation into cur_, then a fresh count for the next cycle.
   void take_bond_utilisation();
   double estimate_sleeper_stiffness() const;

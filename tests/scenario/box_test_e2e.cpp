@@ -195,7 +195,10 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   // Each snapshot records the sleeper's bottom (with a pad, the pad's), from which the break
   // zones are measured. Without a pad the stones that carry the load touch it; with one, the
   // pad's lowest spheres end there, less what the pad is compressed by or bulges.
-  const auto bottom_against_spheres = [](const fs::path& file, std::int32_t group) {
+  struct Gaps {
+    double stone_top = -1.0, pad_bottom = 1e9;  // less the recorded bottom
+  };
+  const auto gaps_to_bottom = [](const fs::path& file) {
     const io::File f = io::File::open(file, io::File::Access::kReadOnly);
     const json box = json::parse(f.read_string("parameters/resolved_spec"))
                          .at("bed")
@@ -212,20 +215,19 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
     const auto r = f.read<double>("particles/max_load/pebble_radius");
     const auto body = f.read<std::int64_t>("particles/max_load/pebble_body");
     const auto grp = f.read<std::int32_t>("particles/max_load/group");
-    double top = -1.0, low = 1e9;  // highest stone top beneath, lowest pad sphere bottom
+    Gaps g;  // the highest stone top beneath the sleeper, the lowest pad sphere bottom
     for (std::size_t p = 0; p < r.data.size(); ++p) {
       const double z = x(p, 2);
-      if (grp.data[static_cast<std::size_t>(body.data[p])] != group) continue;
-      if (group == 2) {
-        low = std::min(low, z - r.data[p]);
-      } else if (x(p, 0) >= x0 && x(p, 0) <= x1 && x(p, 1) >= y0 && x(p, 1) <= y1 && z < bottom) {
-        top = std::max(top, z + r.data[p]);
-      }
+      const std::int32_t group = grp.data[static_cast<std::size_t>(body.data[p])];
+      if (group == 2) g.pad_bottom = std::min(g.pad_bottom, z - r.data[p] - bottom);
+      if (group == 1 && x(p, 0) >= x0 && x(p, 0) <= x1 && x(p, 1) >= y0 && x(p, 1) <= y1 &&
+          z < bottom)
+        g.stone_top = std::max(g.stone_top, z + r.data[p] - bottom);
     }
-    return group == 2 ? low - bottom : top - bottom;
+    return g;
   };
   // A stone presses into the sleeper by its contact's overlap (micrometres at these loads).
-  const double stone_gap = bottom_against_spheres(a, 1), pad_gap = bottom_against_spheres(b, 2);
+  const double stone_gap = gaps_to_bottom(a).stone_top, pad_gap = gaps_to_bottom(b).pad_bottom;
   std::printf("sleeper bottom: highest stone top %+.3g m, lowest pad sphere bottom %+.3g m\n",
               stone_gap, pad_gap);
   EXPECT_NEAR(stone_gap, 0.0, 2e-4);
