@@ -37,6 +37,14 @@ std::string read_file(const std::filesystem::path& p) {
   return ss.str();
 }
 
+std::string read_file_head(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::string head(4, '\0');
+  in.read(head.data(), 4);
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return head;
+}
+
 // Reports progress with an ETA from the wall time spent on the fraction done so far.
 class ProgressReporter {
  public:
@@ -83,11 +91,26 @@ class ProgressReporter {
 scenario::PrepareControl prepare_control(const RunControl& c, ProgressReporter& rep, double share) {
   scenario::PrepareControl pc;
   pc.progress_interval_s = c.progress_interval_s;
-  pc.stop = c.cancel;  // preparation has no checkpoint: a stop restarts it, so both end it now
+  pc.stop = c.stop;
+  pc.cancel = c.cancel;
   pc.on_progress = [&rep, share](const scenario::PrepareProgress& p) {
     rep.report("preparing", 0, 0, p.phase_sim_time_s, share * p.fraction, false, p.time_step_s);
   };
   return pc;
+}
+
+// Runs the preparation that `spec` describes with checkpoints in `checkpoint` (none if empty),
+// continuing one found there when control.resume. Returns the bed; !completed when stopped or
+// cancelled.
+scenario::PreparedBed prepare_with_checkpoints(const spec::JobSpec& spec, const RunControl& control,
+                                               ProgressReporter& rep, double share,
+                                               const std::filesystem::path& checkpoint) {
+  scenario::PrepareControl pc = prepare_control(control, rep, share);
+  if (!checkpoint.empty()) {
+    scenario::keep_prepare_checkpoints(pc, checkpoint, control.checkpoint_interval_s,
+                                       control.resume);
+  }
+  return spec::prepare_spec_bed(spec, pc);
 }
 
 void write_checkpoint(const std::filesystem::path& path, const spec::JobSpec& spec,
@@ -138,7 +161,7 @@ RunResult prepare_sample(const nlohmann::json& spec_json, const std::filesystem:
   if (control.threads > 0) omp_set_num_threads(control.threads);
   ProgressReporter rep(control);
   const scenario::PreparedBed bed =
-      spec::prepare_spec_bed(spec, prepare_control(control, rep, 1.0));
+      prepare_with_checkpoints(spec, control, rep, 1.0, control.checkpoint_path);
   RunResult r;
   if (!bed.completed) {
     r.outcome =
@@ -162,8 +185,11 @@ RunResult run_box_test(const nlohmann::json& spec_json, const std::filesystem::p
   std::unique_ptr<scenario::BoxTest> test;
   std::filesystem::path bed_file;
   double share = control.sample_file.empty() ? kPrepareShare : 0.0;
+  // The checkpoint may be the preparation's (the run stopped before loading began): that one is
+  // continued by the preparation below.
   if (control.resume && !control.checkpoint_path.empty() &&
-      std::filesystem::exists(control.checkpoint_path)) {
+      std::filesystem::exists(control.checkpoint_path) &&
+      !scenario::is_prepare_checkpoint(read_file_head(control.checkpoint_path))) {
     Checkpoint ck = read_checkpoint(control.checkpoint_path);
     if (ck.spec != spec_text) {
       throw SolverError("the checkpoint " + control.checkpoint_path.string() +
@@ -177,7 +203,7 @@ RunResult run_box_test(const nlohmann::json& spec_json, const std::filesystem::p
       bed_file = bed_path_for(control, results_file);
       if (!(control.resume && std::filesystem::exists(bed_file))) {
         const scenario::PreparedBed bed =
-            spec::prepare_spec_bed(spec, prepare_control(control, rep, share));
+            prepare_with_checkpoints(spec, control, rep, share, control.checkpoint_path);
         if (!bed.completed) {
           RunResult r;
           r.outcome = (control.cancel && control.cancel->load()) ? RunOutcome::kCancelled

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -28,7 +29,8 @@ namespace boxdem::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: boxdem prepare SPEC.json -o sample.h5 [--threads N] [--quiet]\n"
+    "usage: boxdem prepare SPEC.json -o sample.h5 [--checkpoint FILE] [--resume] [--threads N]\n"
+    "                      [--quiet]\n"
     "  SPEC.json: a job spec (schemas/job-spec.schema.json); the fields that decide the bed are\n"
     "             used: preset, seed, breakage, asperity, ballast, preparation, walls, box. E.g.\n"
     "             {\"preset\": \"paper\"|\"smoke\"|\"tiny\", \"seed\": 1, \"breakage\": "
@@ -42,6 +44,10 @@ constexpr const char* kUsage =
     "             same spec and --sample sample.h5 starts from this bed; a spec whose bed differs\n"
     "             is refused, naming the field.\n"
     "  -o sample.h5: the prepared bed (written atomically)\n"
+    "  --checkpoint FILE: the preparation's checkpoints (default sample.h5.ckpt): at each\n"
+    "             phase's start, every 0.25 s simulated, and on SIGTERM or Ctrl-C (exit 3);\n"
+    "             removed once the sample is written\n"
+    "  --resume: continue from the checkpoint (the same bed, bit for bit, as without a stop)\n"
     "  --threads N: OpenMP threads (default: as OMP_NUM_THREADS); the bed does not depend on it\n"
     "  --quiet: no progress on stderr\n";
 
@@ -52,6 +58,10 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 extern "C" void on_signal(int) {
   g_interrupted.store(true);
 }
+
+// Simulated seconds between checkpoints, as `boxdem run`'s: about 4 min of a paper bed's
+// compaction on 2 threads.
+constexpr double kCheckpointInterval_s = 0.25;
 
 std::string format_seconds(double s) {
   char buf[32];
@@ -69,16 +79,16 @@ std::string format_seconds(double s) {
 }  // namespace
 
 int cmd_prepare(int argc, char** argv) {
-  std::string spec_path, out_path;
+  std::string spec_path, out_path, checkpoint;
   int threads = 0;
-  bool quiet = false;
+  bool quiet = false, resume = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "-h" || a == "--help") {
       std::cout << kUsage;
       return 0;
     }
-    if (a == "-o" || a == "--output" || a == "--threads") {
+    if (a == "-o" || a == "--output" || a == "--threads" || a == "--checkpoint") {
       if (i + 1 >= argc) {
         std::cerr << "boxdem prepare: " << a << " needs a value\n" << kUsage;
         return 2;
@@ -93,11 +103,15 @@ int cmd_prepare(int argc, char** argv) {
           std::cerr << "boxdem prepare: --threads must be an integer 1-1024\n";
           return 2;
         }
+      } else if (a == "--checkpoint") {
+        checkpoint = v;
       } else {
         out_path = v;
       }
     } else if (a == "--quiet" || a == "-q") {
       quiet = true;
+    } else if (a == "--resume") {
+      resume = true;
     } else if (spec_path.empty() && (a == "-" || a.rfind("-", 0) != 0)) {
       spec_path = a;
     } else {
@@ -109,6 +123,7 @@ int cmd_prepare(int argc, char** argv) {
     std::cerr << kUsage;
     return 2;
   }
+  if (checkpoint.empty()) checkpoint = out_path + ".ckpt";
 
   spec::JobSpec spec;
   try {
@@ -148,12 +163,25 @@ int cmd_prepare(int argc, char** argv) {
   }
 
   try {
+    if (scenario::keep_prepare_checkpoints(control, checkpoint, kCheckpointInterval_s, resume)) {
+      std::cerr << "boxdem prepare: resuming from " << checkpoint << "\n";
+    } else if (resume) {
+      std::cerr << "boxdem prepare: no preparation checkpoint in " << checkpoint
+                << "; preparing from the start\n";
+    }
     const scenario::PreparedBed bed = spec::prepare_spec_bed(spec, control);
     if (!bed.completed) {
-      std::cerr << "boxdem prepare: interrupted; no sample written\n";
-      return 1;
+      if (std::filesystem::exists(checkpoint)) {
+        std::cerr << "boxdem prepare: interrupted; checkpoint in " << checkpoint
+                  << " (resume with --resume)\n";
+      } else {
+        std::cerr << "boxdem prepare: interrupted while creating particles; no checkpoint\n";
+      }
+      return 3;
     }
     scenario::write_bed_file(out_path, bed, spec.bed);
+    std::error_code ec;
+    std::filesystem::remove(checkpoint, ec);
     nlohmann::json out = {
         {"sample", out_path}, {"seed", spec.seed}, {"statistics", scenario::to_json(bed.stats)}};
     std::cout << out.dump(2) << "\n";

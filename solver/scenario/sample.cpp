@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <unordered_map>
 #include <unordered_set>
@@ -16,6 +17,8 @@
 #include "solver/core/error.hpp"
 #include "solver/geometry/shapes.hpp"
 #include "solver/geometry/stl.hpp"
+#include "solver/io/bytes.hpp"
+#include "solver/scenario/sample_settings.hpp"
 #include "solver/scenario/step_limits.hpp"
 
 namespace boxdem::scenario {
@@ -336,8 +339,11 @@ class ProgressReporter {
   double fraction_ = 0.0;
 };
 
+bool cancel_requested(const PrepareControl& c) {
+  return c.cancel && c.cancel->load(std::memory_order_relaxed);
+}
 bool stop_requested(const PrepareControl& c) {
-  return c.stop && c.stop->load(std::memory_order_relaxed);
+  return (c.stop && c.stop->load(std::memory_order_relaxed)) || cancel_requested(c);
 }
 
 // How far a measure has come from `start_level` towards `threshold`, on a log scale (0..1).
@@ -347,24 +353,137 @@ double log_progress(double value, double start_level, double threshold) {
   return std::clamp(std::log(start_level / value) / std::log(start_level / threshold), 0.0, 1.0);
 }
 
-// Runs one gravity phase until equilibrium (see the header) or its time cap. Returns false when
-// stopped.
+// Where the gravity phases stand: the running phase's own bookkeeping, which a checkpoint carries
+// so that a resumed phase makes the same decisions as one that never stopped.
+struct PhaseCursor {
+  int phase = 0;  // 0, 1, 2: settle, compact, relax
+  bool started = false;
+  double t0 = 0.0;  // World time and steps at the phase's start
+  std::uint64_t s0 = 0;
+  StepLimitCounts limits0{};
+  int sustained = 0;           // consecutive checks that met the criterion
+  double wall_before_s = 0.0;  // wall time the phase spent in earlier segments
+};
+
+constexpr std::uint32_t kPrepareStateVersion = 1;
+
+// What a preparation checkpoint must match to be resumed: the settings and the particles made.
+std::string prepare_fingerprint(const ParticleFactory& factory, const BallastSettings& ballast,
+                                const PrepareSettings& prepare, std::size_t created,
+                                std::size_t bodies) {
+  BedSettings s{ballast, prepare};
+  return nlohmann::json{{"model", factory.model()},
+                        {"settings", to_json(s)},
+                        {"particles_created", created},
+                        {"bodies_created", bodies}}
+      .dump();
+}
+
+// The JSON pointer of the first value that differs between two JSON documents of one layout
+// ("" when they differ at the root: another type or size).
+std::string first_difference(const nlohmann::json& a, const nlohmann::json& b,
+                             const std::string& at) {
+  if (a.is_object() && b.is_object()) {
+    for (const auto& [key, value] : a.items()) {
+      if (!b.contains(key)) return at;
+      if (value != b.at(key)) return first_difference(value, b.at(key), at + "/" + key);
+    }
+    return at;
+  }
+  if (a.is_array() && b.is_array() && a.size() == b.size()) {
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (a[i] != b[i]) return first_difference(a[i], b[i], at + "/" + std::to_string(i));
+  }
+  return at;
+}
+
+struct PrepareState {
+  std::string fingerprint;
+  double wall_before_s = 0.0;  // whole-preparation wall time of earlier segments
+  BedStatistics stats;         // creation's figures and the finished phases
+  PhaseCursor cursor;
+  std::string world;
+};
+
+std::string save_prepare_state(const PrepareState& s) {
+  io::ByteWriter w;
+  w.tag("BXPR");
+  w.put(kPrepareStateVersion);
+  w.put_string(s.fingerprint);
+  w.put(s.wall_before_s);
+  w.put_string(to_json(s.stats).dump());
+  const PhaseCursor& c = s.cursor;
+  w.put<std::int32_t>(c.phase);
+  w.put<std::uint8_t>(c.started ? 1 : 0);
+  w.put(c.t0);
+  w.put(c.s0);
+  w.put(c.limits0);
+  w.put<std::int32_t>(c.sustained);
+  w.put(c.wall_before_s);
+  w.put_string(s.world);
+  return w.bytes();
+}
+
+PrepareState load_prepare_state(const std::string& bytes) {
+  io::ByteReader r(bytes);
+  r.expect("BXPR");
+  const auto version = r.get<std::uint32_t>();
+  if (version != kPrepareStateVersion) {
+    throw std::invalid_argument("preparation checkpoint: version " + std::to_string(version) +
+                                ", this build reads version " +
+                                std::to_string(kPrepareStateVersion));
+  }
+  PrepareState s;
+  s.fingerprint = r.get_string();
+  s.wall_before_s = r.get<double>();
+  s.stats = statistics_from_json(nlohmann::json::parse(r.get_string()));
+  PhaseCursor& c = s.cursor;
+  c.phase = r.get<std::int32_t>();
+  c.started = r.get<std::uint8_t>() != 0;
+  c.t0 = r.get<double>();
+  c.s0 = r.get<std::uint64_t>();
+  c.limits0 = r.get<StepLimitCounts>();
+  c.sustained = r.get<std::int32_t>();
+  c.wall_before_s = r.get<double>();
+  s.world = r.get_string();
+  if (!r.done()) throw std::runtime_error("preparation checkpoint: trailing bytes");
+  if (c.phase < 0 || c.phase > 2 || s.stats.phases.size() != static_cast<std::size_t>(c.phase)) {
+    throw std::runtime_error("preparation checkpoint is corrupt: phase " + std::to_string(c.phase) +
+                             " after " + std::to_string(s.stats.phases.size()) +
+                             " finished phases");
+  }
+  return s;
+}
+
+// Runs one gravity phase until equilibrium (see the header) or its time cap, from where `cur`
+// says it stands. `checkpoint(phase wall seconds so far)` is called at the phase's start, every
+// checkpoint_interval_s of simulated time and on a stop, at the one point of the loop where the
+// state is complete (after a check, before the next block of steps). Returns false when stopped.
 bool run_phase(World& w, const char* name, int stage, const PhaseSettings& phase,
-               const PrepareControl& control, ProgressReporter& progress, PhaseRecord& rec) {
+               const PrepareControl& control, ProgressReporter& progress, PhaseCursor& cur,
+               const std::function<void(double)>& checkpoint, PhaseRecord& rec) {
   const auto t_wall = Clock::now();
   const EquilibriumCriterion& eq = phase.equilibrium;
   w.settings().gravity = Vec3(0, 0, -phase.gravity_m_per_s2);
-  const double t0 = w.time();
-  const std::uint64_t s0 = w.steps();
-  const auto limits0 = w.steps_by_limit();
+  if (!cur.started) {
+    cur.started = true;
+    cur.t0 = w.time();
+    cur.s0 = w.steps();
+    cur.limits0 = w.steps_by_limit();
+    cur.sustained = 0;
+    cur.wall_before_s = 0.0;
+  }
+  const double interval = control.checkpoint_interval_s;
+  double next_checkpoint = interval > 0.0 ? w.time() + interval : 0.0;
   rec = PhaseRecord{};
   rec.name = name;
   rec.gravity_m_per_s2 = phase.gravity_m_per_s2;
   rec.criterion = eq;
-  int sustained = 0;
   double ratio = std::numeric_limits<double>::infinity();
   Motion motion;
-  progress.report(name, 0.0, stage, 0.0, ratio, 0.0, true);
+  progress.report(name, w.time() - cur.t0, stage, 0.0, ratio, 0.0, true);
+  const auto wall_now = [&] { return cur.wall_before_s + seconds_since(t_wall); };
+  if (w.time() == cur.t0) checkpoint(cur.wall_before_s);
   bool stopped = false;
   for (;;) {
     for (int i = 0; i < eq.check_every_steps; ++i) w.step();
@@ -372,36 +491,46 @@ bool run_phase(World& w, const char* name, int stage, const PhaseSettings& phase
     motion = ballast_motion(w);
     const bool ok =
         ratio <= eq.max_mean_force_ratio && motion.mean_speed <= eq.max_mean_speed_m_per_s;
-    sustained = ok ? sustained + 1 : 0;
-    const double t = w.time() - t0;
-    if (sustained >= eq.sustain_checks) {
+    cur.sustained = ok ? cur.sustained + 1 : 0;
+    const double t = w.time() - cur.t0;
+    if (cur.sustained >= eq.sustain_checks) {
       rec.equilibrium_reached = true;
       break;
     }
     if (t >= phase.max_time_s) break;
     if (stop_requested(control)) {
       stopped = true;
+      if (!cancel_requested(control)) checkpoint(wall_now());
       break;
+    }
+    if (interval > 0.0 && w.time() >= next_checkpoint) {
+      checkpoint(wall_now());
+      next_checkpoint = w.time() + interval;
     }
     const double crit = std::min(log_progress(ratio, 1.0, eq.max_mean_force_ratio),
                                  log_progress(motion.mean_speed, 1.0, eq.max_mean_speed_m_per_s));
     progress.report(name, t, stage, std::max(t / phase.max_time_s, 0.9 * crit), ratio,
                     motion.mean_speed, false, w.dt());
   }
-  rec.sim_time_s = w.time() - t0;
-  rec.steps = w.steps() - s0;
-  rec.steps_by_limit = step_limit_delta(w.steps_by_limit(), limits0);
-  rec.wall_time_s = seconds_since(t_wall);
+  rec.sim_time_s = w.time() - cur.t0;
+  rec.steps = w.steps() - cur.s0;
+  rec.steps_by_limit = step_limit_delta(w.steps_by_limit(), cur.limits0);
+  rec.wall_time_s = wall_now();
   rec.mean_force_ratio = ratio;
   rec.mean_speed_m_per_s = motion.mean_speed;
   rec.max_speed_m_per_s = motion.max_speed;
   rec.time_step_s = w.dt();
   rec.contacts = w.active_contacts();
-  progress.report(name, rec.sim_time_s, stage, 1.0, ratio, motion.mean_speed, true, w.dt());
+  if (!stopped)
+    progress.report(name, rec.sim_time_s, stage, 1.0, ratio, motion.mean_speed, true, w.dt());
   return !stopped;
 }
 
 }  // namespace
+
+bool is_prepare_checkpoint(std::string_view bytes) {
+  return bytes.substr(0, 4) == "BXPR";
+}
 
 PreparedBed prepare_bed(const BallastSettings& ballast, const PrepareSettings& prepare,
                         const PrepareControl& control) {
@@ -414,6 +543,8 @@ PreparedBed prepare_bed(ParticleFactory& factory, const BallastSettings& ballast
                         const PrepareSettings& prepare, const PrepareControl& control) {
   validate(ballast, prepare);
   const auto t_start = Clock::now();
+  std::optional<PrepareState> resumed;
+  if (!control.resume_state.empty()) resumed = load_prepare_state(control.resume_state);
   ProgressReporter progress(control);
   progress.report("create", 0.0, 0, 0.0, 0.0, 0.0, true);
 
@@ -525,14 +656,49 @@ PreparedBed prepare_bed(ParticleFactory& factory, const BallastSettings& ballast
   st.create_wall_time_s = seconds_since(t_start);
 
   // ---- settle, compact, relax ---------------------------------------------------------------
+  const std::string fingerprint =
+      prepare_fingerprint(factory, ballast, prepare, n_create, w.bodies().size());
+  PhaseCursor cur;
+  double wall_before = 0.0;  // wall time of the segments before this one
+  if (resumed) {
+    if (resumed->fingerprint != fingerprint) {
+      const auto then = nlohmann::json::parse(resumed->fingerprint);
+      const auto now = nlohmann::json::parse(fingerprint);
+      const std::string where = first_difference(then, now, "");
+      throw std::invalid_argument(
+          "the preparation checkpoint was written for other settings or particles (" + where +
+          ": " + then.at(nlohmann::json::json_pointer(where)).dump() + " there, " +
+          now.at(nlohmann::json::json_pointer(where)).dump() +
+          " now); remove it to prepare afresh");
+    }
+    w.load_state(resumed->world);
+    st.phases = resumed->stats.phases;
+    st.create_wall_time_s = resumed->stats.create_wall_time_s;
+    cur = resumed->cursor;
+    wall_before = resumed->wall_before_s;
+    resumed.reset();  // the World bytes are large
+  }
   const PhaseSettings* phases[3] = {&prepare.settle, &prepare.compact, &prepare.relax};
   const char* names[3] = {"settle", "compact", "relax"};
-  st.phases.resize(3);
-  for (int i = 0; i < 3; ++i) {
-    if (!run_phase(w, names[i], i + 1, *phases[i], control, progress, st.phases[i])) {
-      st.phases.resize(static_cast<std::size_t>(i) + 1);
-      return bed;
-    }
+  for (int i = cur.phase; i < 3; ++i) {
+    cur.phase = i;
+    const auto checkpoint = [&](double phase_wall_s) {
+      if (!control.on_checkpoint) return;
+      PrepareState s;
+      s.fingerprint = fingerprint;
+      s.wall_before_s = wall_before + seconds_since(t_start);
+      s.stats = st;  // creation's figures and the finished phases
+      s.cursor = cur;
+      s.cursor.wall_before_s = phase_wall_s;
+      s.world = w.save_state();
+      control.on_checkpoint(save_prepare_state(s));
+    };
+    PhaseRecord rec;
+    const bool finished =
+        run_phase(w, names[i], i + 1, *phases[i], control, progress, cur, checkpoint, rec);
+    st.phases.push_back(rec);
+    if (!finished) return bed;
+    cur = PhaseCursor{};
   }
   progress.report("trim", 0.0, 4, 0.0, 0.0, 0.0, true);
 
@@ -670,7 +836,7 @@ PreparedBed prepare_bed(ParticleFactory& factory, const BallastSettings& ballast
   }
   st.porosity = 1.0 - st.solid_volume_m3 / st.bulk_volume_m3;
   st.sim_time_s = w.time();
-  st.wall_time_s = seconds_since(t_start);
+  st.wall_time_s = wall_before + seconds_since(t_start);
   bed.completed = true;
   progress.report("trim", 0.0, 5, 1.0, 0.0, 0.0, true);
   return bed;

@@ -149,8 +149,23 @@ struct PrepareControl {
   // Called at most every progress_interval_s wall seconds, and at every phase change.
   std::function<void(const PrepareProgress&)> on_progress;
   double progress_interval_s = 0.5;
-  // Polled every equilibrium check; when set, preparation returns at once with completed = false.
+  // Polled every equilibrium check; when either is set, preparation returns at once with
+  // completed = false. A stop (the work goes on later) first writes a checkpoint, if on_checkpoint
+  // is set and a gravity phase has begun; a cancel writes none.
   const std::atomic<bool>* stop = nullptr;
+  const std::atomic<bool>* cancel = nullptr;
+  // Checkpoints: on_checkpoint receives the preparation's state as bytes at the start of each
+  // gravity phase, every checkpoint_interval_s simulated seconds within one (0: phase starts
+  // only) and on a stop. A paper bed takes half an hour or more; a stop or a crash during it
+  // then costs at most one interval. A stop while particles are created writes nothing: creation
+  // is redone from the seed in seconds.
+  std::function<void(const std::string&)> on_checkpoint;
+  double checkpoint_interval_s = 0.0;
+  // Non-empty: continue from these checkpoint bytes. Creation is redone from the seed, which
+  // gives the same particles, and the World is then replaced by the checkpoint's; the settings
+  // must be those that wrote it (checked: std::invalid_argument otherwise). The bed is the same,
+  // bit for bit, as one prepared without stopping, on any thread count.
+  std::string resume_state;
 };
 
 // ---- results -------------------------------------------------------------------------------
@@ -238,6 +253,9 @@ struct PreparedBed {
   // particle's), so a run can check that a sample holds the particles its spec asks for.
   std::string particle_settings;
 };
+
+// Whether `bytes` are a preparation checkpoint (PrepareControl::on_checkpoint's).
+bool is_prepare_checkpoint(std::string_view bytes);
 
 // The factory the settings describe (the paper's rigid clumps). Shapes that are not library names
 // are read as STL files. Throws std::invalid_argument / std::runtime_error naming what is wrong.

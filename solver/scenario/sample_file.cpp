@@ -1,9 +1,12 @@
 // Sample files: write and load prepared beds.
 #include "solver/scenario/sample_file.hpp"
 
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "solver/core/version.hpp"
+#include "solver/io/atomic.hpp"
 #include "solver/scenario/sample_settings.hpp"
 
 namespace boxdem::scenario {
@@ -325,6 +328,23 @@ LoadedBed load_bed(const io::Group& g, World& w) {
 LoadedBed load_bed(const std::filesystem::path& path, World& w) {
   const io::File f = io::File::open(path);
   return load_bed(f, w);
+}
+
+bool keep_prepare_checkpoints(PrepareControl& control, const std::filesystem::path& path,
+                              double interval_s, bool resume) {
+  control.checkpoint_interval_s = interval_s;
+  control.on_checkpoint = [path](const std::string& bytes) {
+    io::write_file_atomically(path, bytes);
+  };
+  if (!resume || !std::filesystem::exists(path)) return false;
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (!in && !in.eof()) throw std::runtime_error("cannot read the checkpoint " + path.string());
+  std::string bytes = ss.str();
+  if (!is_prepare_checkpoint(bytes)) return false;
+  control.resume_state = std::move(bytes);
+  return true;
 }
 
 }  // namespace boxdem::scenario

@@ -62,4 +62,11 @@ struct LoadedBed {
 LoadedBed load_bed(const io::Group& g, World& w);
 LoadedBed load_bed(const std::filesystem::path& path, World& w);
 
+// Preparation checkpoints kept in a file (PrepareControl::on_checkpoint and resume_state): from
+// here on `control` writes each one to `path`, atomically, every `interval_s` simulated seconds.
+// With `resume`, a preparation checkpoint already in `path` is continued; returns whether there
+// was one. A file there that holds something else (a box test's checkpoint) is left alone.
+bool keep_prepare_checkpoints(PrepareControl& control, const std::filesystem::path& path,
+                              double interval_s, bool resume);
+
 }  // namespace boxdem::scenario

@@ -21,6 +21,7 @@ namespace {
 using testing::expect_same_bodies;
 using testing::reduced_bed;
 using testing::reduced_settings;
+using testing::short_settings;
 
 Vec3 pebble_centre(const World& w, std::uint32_t b, std::uint32_t p) {
   return w.bodies().x[b] + w.rotation(b) * w.pebbles().offset[p];
@@ -110,18 +111,6 @@ TEST(PrepareBed, StatisticsAddUp) {
   // The gravity the bed was relaxed under is left in the world.
   EXPECT_EQ(w.settings().gravity.z(), -10.0);
   EXPECT_EQ(w.settings().damping, 0.7);
-}
-
-// A short preparation with more than 2048 pebbles, so the engine's parallel loops are used.
-BedSettings short_settings(std::uint64_t seed) {
-  BedSettings s = bed_preset("smoke");
-  s.ballast.clump_count = 240;
-  s.ballast.pebbles_per_clump = 10;
-  s.prepare.settle.max_time_s = 0.06;
-  s.prepare.compact.max_time_s = 0.01;
-  s.prepare.relax.max_time_s = 0.01;
-  s.prepare.seed = seed;
-  return s;
 }
 
 TEST(PrepareBed, SameSeedSameBedBitForBitOnAnyThreadCount) {

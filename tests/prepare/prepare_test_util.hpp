@@ -22,6 +22,18 @@ inline BedSettings reduced_settings() {
   return s;
 }
 
+// A short preparation with more than 2048 pebbles, so the engine's parallel loops are used.
+inline BedSettings short_settings(std::uint64_t seed) {
+  BedSettings s = bed_preset("smoke");
+  s.ballast.clump_count = 240;
+  s.ballast.pebbles_per_clump = 10;
+  s.prepare.settle.max_time_s = 0.06;
+  s.prepare.compact.max_time_s = 0.01;
+  s.prepare.relax.max_time_s = 0.01;
+  s.prepare.seed = seed;
+  return s;
+}
+
 // Prepared once per test binary (it takes seconds) and shared read-only.
 inline const PreparedBed& reduced_bed() {
   static const PreparedBed bed = [] {

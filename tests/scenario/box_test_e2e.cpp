@@ -17,8 +17,10 @@
 #include <thread>
 
 #include "solver/io/h5.hpp"
+#include "solver/model/world.hpp"
 #include "solver/run.hpp"
 #include "solver/scenario/asperity.hpp"
+#include "solver/scenario/sample_file.hpp"
 
 namespace boxdem {
 namespace {
@@ -42,6 +44,26 @@ std::string run_capture(const std::string& cmd, int* status = nullptr) {
   const int st = ::pclose(pipe);
   if (status) *status = st;
   return out;
+}
+
+std::string file_head(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::string head(4, '\0');
+  in.read(head.data(), 4);
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return head;
+}
+
+// Starts `boxdem COMMAND SPEC -o OUT --checkpoint CK --quiet --threads 1` in a child process.
+pid_t spawn(const char* command, const fs::path& spec, const fs::path& out, const fs::path& ck) {
+  const std::string bin = BOXDEM_BINARY;
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::execl(bin.c_str(), bin.c_str(), command, spec.c_str(), "-o", out.c_str(), "--checkpoint",
+            ck.c_str(), "--quiet", "--threads", "1", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  return pid;
 }
 
 // Drops what legitimately differs between two runs of the same spec (wall-clock time).
@@ -296,16 +318,12 @@ TEST(BoxTestCheckpoint, KillNineAndResumeIsBitIdentical) {
   ASSERT_EQ(st, 0) << ref_out;
 
   // The same run, killed with SIGKILL once a checkpoint exists.
-  const pid_t pid = ::fork();
+  const pid_t pid = spawn("run", spec, res, ck);
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::execl(bin.c_str(), bin.c_str(), "run", spec.c_str(), "-o", res.c_str(), "--checkpoint",
-            ck.c_str(), "--quiet", "--threads", "1", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
   bool killed = false;
   for (int i = 0; i < 6000; ++i) {
-    if (fs::exists(ck)) {
+    // The preparation's checkpoints come first (PrepareResume tests those); wait for loading's.
+    if (file_head(ck) == "BXCK") {
       ::kill(pid, SIGKILL);
       killed = true;
       break;
@@ -325,6 +343,80 @@ TEST(BoxTestCheckpoint, KillNineAndResumeIsBitIdentical) {
                   &st);
   ASSERT_EQ(st, 0) << resumed;
   EXPECT_EQ(comparable(json::parse(resumed)), comparable(json::parse(ref_out)));
+}
+
+// `boxdem prepare` killed with SIGKILL once a checkpoint from within a phase exists, then resumed,
+// writes the sample an uninterrupted preparation writes: the same bodies, bit for bit (the
+// statistics differ only in wall times).
+TEST(BoxTestCheckpoint, PrepareKilledAndResumedWritesTheSameSample) {
+  const fs::path spec = scratch("prep.json");
+  // Phases longer than the CLI's checkpoint interval (0.25 s simulated), so that each writes one
+  // within it: settle's start, settle at 0.25 s, compact's start, compact at 0.25 s, relax's start.
+  {
+    std::ofstream(spec) << json{{"preset", "tiny"},
+                                {"seed", 4},
+                                {"preparation",
+                                 {{"settle", {{"max_time_s", 0.3}}},
+                                  {"compact", {{"max_time_s", 0.3}}},
+                                  {"relax", {{"max_time_s", 0.1}}}}}}
+                               .dump();
+  }
+  const std::string bin = BOXDEM_BINARY;
+  const fs::path ref = scratch("prep_ref.h5"), res = scratch("prep_res.h5"),
+                 ck = scratch("prep.ckpt");
+  int st = 0;
+  const std::string ref_out = run_capture(
+      bin + " prepare " + spec.string() + " -o " + ref.string() + " --quiet --threads 1", &st);
+  ASSERT_EQ(st, 0) << ref_out;
+  EXPECT_FALSE(fs::exists(ref.string() + ".ckpt"));  // removed once the sample is written
+
+  const pid_t pid = spawn("prepare", spec, res, ck);
+  ASSERT_GE(pid, 0);
+  // Checkpoints are renamed into place whole, so each change of the file's time is a new one.
+  bool killed = false;
+  int seen = 0;
+  fs::file_time_type last{};
+  for (int i = 0; i < 30000 && !killed; ++i) {
+    std::error_code ec;
+    const auto t = fs::last_write_time(ck, ec);
+    if (!ec && t != last) {
+      last = t;
+      if (++seen == 4) {  // within the compaction (a missed one makes it relax's start)
+        ::kill(pid, SIGKILL);
+        killed = true;
+      }
+    }
+    int wst = 0;
+    if (::waitpid(pid, &wst, WNOHANG) == pid) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  int wst = 0;
+  ::waitpid(pid, &wst, 0);
+  ASSERT_TRUE(killed) << "the preparation ended before its fourth checkpoint";
+  EXPECT_FALSE(fs::exists(res));
+
+  const std::string resumed =
+      run_capture(bin + " prepare " + spec.string() + " -o " + res.string() + " --checkpoint " +
+                      ck.string() + " --resume --quiet --threads 1 2>&1",
+                  &st);
+  ASSERT_EQ(st, 0) << resumed;
+  EXPECT_NE(resumed.find("resuming from"), std::string::npos) << resumed;
+  EXPECT_FALSE(fs::exists(ck));
+  World wa, wb;
+  const scenario::LoadedBed a = scenario::load_bed(ref, wa);
+  const scenario::LoadedBed b = scenario::load_bed(res, wb);
+  ASSERT_EQ(wa.bodies().size(), wb.bodies().size());
+  ASSERT_GT(wa.bodies().size(), 0u);
+  for (std::size_t i = 0; i < wa.bodies().size(); ++i) {
+    ASSERT_EQ(wa.bodies().x[i], wb.bodies().x[i]) << "body " << i;
+    ASSERT_EQ(wa.bodies().v[i], wb.bodies().v[i]) << "body " << i;
+    ASSERT_EQ(wa.bodies().q[i].coeffs(), wb.bodies().q[i].coeffs()) << "body " << i;
+  }
+  EXPECT_EQ(a.stats.particles_kept, b.stats.particles_kept);
+  EXPECT_EQ(a.stats.porosity, b.stats.porosity);
+  ASSERT_EQ(a.stats.phases.size(), b.stats.phases.size());
+  for (std::size_t i = 0; i < a.stats.phases.size(); ++i)
+    EXPECT_EQ(a.stats.phases[i].steps, b.stats.phases[i].steps) << a.stats.phases[i].name;
 }
 
 // `boxdem prepare` takes a job spec (here a breakage one), and `boxdem run` refuses a sample, or

@@ -7,9 +7,11 @@
 
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "harness.hpp"
+#include "solver/run.hpp"
 
 namespace {
 
@@ -125,6 +127,74 @@ TEST_F(WorkersTest, KilledWorkerIsResumedFromItsCheckpointWithTheSameSummary) {
   const json s1 = get_json(c, "/v1/jobs/" + victim + "/summary");
   const json s2 = get_json(c, "/v1/jobs/" + reference + "/summary");
   EXPECT_EQ(s1["cycles"], s2["cycles"]);
+}
+
+// A worker killed while it prepares a job's bed: the next worker continues the preparation from
+// its checkpoint (not from the start), and the job's summary is that of a run that never stopped.
+TEST_F(WorkersTest, KilledWorkerResumesTheBedPreparationFromItsCheckpoint) {
+  ServerProcess server(data);
+  auto c = server.client();
+  json spec = tiny_spec(43);
+  // Phases of 0.3, 0.3 and 0.1 s simulated (about a second of wall time): long enough to be
+  // killed in, with checkpoints every 0.02 s.
+  spec["preparation"] = {{"settle", {{"max_time_s", 0.3}}},
+                         {"compact", {{"max_time_s", 0.3}}},
+                         {"relax", {{"max_time_s", 0.1}}}};
+  const std::string job = post_json(c, "/v1/jobs", spec)["id"];
+  std::string sample_job;
+  const json listed = get_json(c, "/v1/jobs");
+  for (const auto& j : listed["jobs"])
+    if (j["kind"] == "sample") sample_job = j["id"];
+  ASSERT_FALSE(sample_job.empty()) << listed.dump(2);
+  const std::vector<std::string> fast = {
+      "--lease-s", "2", "--heartbeat-s", "0.2", "--checkpoint-interval-s", "0.02"};
+  auto a = start_worker(data, fast);
+  const fs::path ckpt_dir = data / "checkpoints" / sample_job;
+  // Killed once a checkpoint has been rewritten twice: within the settling at the earliest.
+  std::optional<fs::file_time_type> last;
+  int rewrites = 0;
+  const auto rewritten_twice = [&] {
+    std::error_code ec;
+    if (!fs::exists(ckpt_dir, ec)) return false;
+    for (const auto& e : fs::directory_iterator(ckpt_dir, ec)) {
+      if (e.path().extension() != ".ckpt") continue;
+      const auto t = fs::last_write_time(e.path(), ec);
+      if (ec) continue;
+      if (last && t != *last) ++rewrites;
+      last = t;
+    }
+    return rewrites >= 2;
+  };
+  // Without preparation checkpoints the bed would be made without any: stop waiting then.
+  int polls = 0;
+  const auto prepared_or_rewritten = [&] {
+    return rewritten_twice() ||
+           (++polls % 50 == 0 && get_json(c, "/v1/jobs/" + sample_job)["state"] == "succeeded");
+  };
+  ASSERT_TRUE(wait_until(prepared_or_rewritten, kSolverWaitS, 5)) << "no preparation checkpoint";
+  a->kill(SIGKILL);
+  a->wait_exit(10);
+  ASSERT_NE(get_json(c, "/v1/jobs/" + sample_job)["state"], "succeeded")
+      << "the preparation finished before it could be killed";
+
+  auto b = start_worker(data, fast);
+  const json done = wait_for_job(c, job, kSolverWaitS);
+  ASSERT_EQ(done["state"], "succeeded") << done.dump(2);
+  const json prepared = get_json(c, "/v1/jobs/" + sample_job);
+  ASSERT_EQ(prepared["state"], "succeeded");
+  ASSERT_GE(prepared["attempts"].size(), 2u);
+  EXPECT_EQ(prepared["attempts"][0]["outcome"], "lost");
+  EXPECT_EQ(prepared["attempts"].back()["resumed_from"], prepared["attempts"][0]["id"]);
+
+  // The reference, in this process: the same spec prepared and run without a stop.
+  const fs::path bed = dir.path() / "ref_bed.h5", out = dir.path() / "ref.h5";
+  boxdem::RunControl rc;
+  rc.threads = 1;
+  ASSERT_EQ(boxdem::prepare_sample(spec, bed, rc).outcome, boxdem::RunOutcome::kCompleted);
+  rc.sample_file = bed;
+  const boxdem::RunResult ref = boxdem::run_box_test(spec, out, rc);
+  ASSERT_EQ(ref.outcome, boxdem::RunOutcome::kCompleted);
+  EXPECT_EQ(get_json(c, "/v1/jobs/" + job + "/summary")["cycles"], ref.summary["cycles"]);
 }
 
 TEST_F(WorkersTest, SigtermCheckpointsReleasesAndExits) {
