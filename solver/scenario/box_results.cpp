@@ -97,7 +97,8 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
               {"peak_body_speed_m_per_s", record.peak_body_speed_m_per_s},
               {"peak_body_speed_t_s", record.peak_body_speed_t_s},
               {"broken_bonds_total", record.breaks.size()},
-              {"code_version", version_string()}};
+              {"code_version", version_string()},
+              {"code_versions", record.code_versions}};
   return {{"cycles", cycles}, {"run", run}, {"warnings", record.warnings}};
 }
 

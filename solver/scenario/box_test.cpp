@@ -8,6 +8,7 @@
 #include <set>
 
 #include "solver/core/error.hpp"
+#include "solver/core/version.hpp"
 #include "solver/io/bytes.hpp"
 #include "solver/scenario/box_pad.hpp"
 #include "solver/scenario/cycle_metrics.hpp"
@@ -76,6 +77,7 @@ void BoxTest::setup(const std::filesystem::path& sample_file) {
   spec::check_sample_matches(spec_, bed, sample_file.string());
   const BoxGeometry& g = spec_.box();
   record_.bed = bed.stats;
+  record_.code_versions = {version_string()};
   body_particle_.assign(world_.bodies().size(), UINT32_MAX);
   for (std::size_t i = 0; i < bed.body_particle.size(); ++i) {
     body_particle_[bed.first_body + i] = bed.body_particle[i];
@@ -641,8 +643,9 @@ namespace {
 // 5: bond utilisation, zone codes; 6: asperity scaling; 7: no per-body scaled-asperity flag
 // (6's builds wrote one, so their checkpoints must be refused, not misread), the peak body
 // speed, and a sleeper closed on top (its wall is in the World's state); 8: the wall time of
-// the segment in progress, no unused loading wall time, and each snapshot's sleeper bottom.
-constexpr std::uint32_t kBoxStateVersion = 8;
+// the segment in progress, no unused loading wall time, and each snapshot's sleeper bottom; 9:
+// the builds that ran the segments.
+constexpr std::uint32_t kBoxStateVersion = 9;
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
   w.put_vector(s.t_s);
@@ -751,6 +754,8 @@ std::string BoxTest::save_state() const {
   w.put(r.peak_body_speed_t_s);
   w.put<std::uint64_t>(r.warnings.size());
   for (const auto& s : r.warnings) w.put_string(s);
+  w.put<std::uint64_t>(r.code_versions.size());
+  for (const auto& s : r.code_versions) w.put_string(s);
   w.put_string(to_json(r.bed).dump());
   w.put_string(r.pad.dump());
   w.tag("END ");
@@ -760,8 +765,11 @@ std::string BoxTest::save_state() const {
 BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spec_(spec) {
   io::ByteReader rd(checkpoint);
   rd.expect("BXDT");
-  if (rd.get<std::uint32_t>() != kBoxStateVersion)
-    throw std::runtime_error("checkpoint version differs");
+  if (const auto v = rd.get<std::uint32_t>(); v != kBoxStateVersion) {
+    throw std::runtime_error("the checkpoint is box state version " + std::to_string(v) +
+                             ", this build reads version " + std::to_string(kBoxStateVersion) +
+                             "; rerun the job from its start");
+  }
   world_.load_state(rd.get_string());
   walls_ = rd.get<BoxWalls>();
   sleeper_ = rd.get<std::uint32_t>();
@@ -847,6 +855,10 @@ BoxTest::BoxTest(const spec::JobSpec& spec, const std::string& checkpoint) : spe
   r.peak_body_speed_t_s = rd.get<double>();
   const auto nw = rd.get<std::uint64_t>();
   for (std::uint64_t i = 0; i < nw; ++i) r.warnings.push_back(rd.get_string());
+  const auto nv = rd.get<std::uint64_t>();
+  for (std::uint64_t i = 0; i < nv; ++i) r.code_versions.push_back(rd.get_string());
+  if (r.code_versions.empty() || r.code_versions.back() != version_string())
+    r.code_versions.push_back(version_string());
   r.bed = statistics_from_json(nlohmann::json::parse(rd.get_string()));
   r.pad = nlohmann::json::parse(rd.get_string());
   rd.expect("END ");

@@ -142,6 +142,10 @@ struct BoxTestRecord {
   double peak_body_speed_m_per_s = 0.0;
   double peak_body_speed_t_s = 0.0;
   std::vector<std::string> warnings;
+  // The builds that ran the test, in order: the one that started it, then each other build that
+  // resumed it. Bit-identical resumption holds within one build only, so a run with two entries
+  // says its numbers are not those of one uninterrupted build.
+  std::vector<std::string> code_versions;
   BedStatistics bed;
   nlohmann::json pad;  // the pad actually built (or null)
 };

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "solver/core/version.hpp"
 #include "solver/io/h5.hpp"
 #include "solver/run.hpp"
 #include "solver/scenario/box_test.hpp"
@@ -262,18 +263,32 @@ TEST_F(BreakageSmoke, ScaledAsperitiesKeepTheirInertiaWhenReleasedAndResume) {
     }
   }
   ASSERT_FALSE(checkpoints.empty());
-  // Builds with box state version 7 checkpointed a field this one does not read: their
+  // Builds with box state version 8 did not checkpoint the builds that ran a test: their
   // checkpoints must be refused by name, not parsed as if the layout were the same.
   std::string older = checkpoints[pick];
-  const std::uint32_t seven = 7;
-  std::memcpy(older.data() + 4, &seven, sizeof seven);
+  const std::uint32_t eight = 8;
+  std::memcpy(older.data() + 4, &eight, sizeof eight);
   try {
     scenario::BoxTest refused(spec, older);
-    ADD_FAILURE() << "a version-7 checkpoint was accepted";
+    ADD_FAILURE() << "a version-8 checkpoint was accepted";
   } catch (const std::runtime_error& e) {
-    EXPECT_STREQ(e.what(), "checkpoint version differs");
+    EXPECT_NE(std::string(e.what()).find("box state version 8, this build reads version 9"),
+              std::string::npos)
+        << e.what();
+  }
+  // A checkpoint that another build wrote: the resumed run names both builds, in order.
+  {
+    std::string other = checkpoints[pick];
+    const std::string mine = version_string();
+    const auto at = other.rfind(mine);
+    ASSERT_NE(at, std::string::npos);
+    const std::string theirs(mine.size(), 'x');
+    other.replace(at, mine.size(), theirs);
+    const scenario::BoxTest c2(spec, other);
+    EXPECT_EQ(c2.record().code_versions, (std::vector<std::string>{theirs, mine}));
   }
   scenario::BoxTest b(spec, checkpoints[pick]);
+  EXPECT_EQ(b.record().code_versions, std::vector<std::string>{version_string()});  // one build
   const auto b_start = Clock::now();
   ASSERT_EQ(b.run({}), scenario::BoxTestOutcome::kCompleted);
   // The resumed run's wall time counts the first segment up to its checkpoint, not only its own.
