@@ -106,9 +106,18 @@ scenario::PreparedBed prepare_with_checkpoints(const spec::JobSpec& spec, const 
                                                ProgressReporter& rep, double share,
                                                const std::filesystem::path& checkpoint) {
   scenario::PrepareControl pc = prepare_control(control, rep, share);
-  if (!checkpoint.empty()) {
-    scenario::keep_prepare_checkpoints(pc, checkpoint, control.checkpoint_interval_s,
-                                       control.resume);
+  if (!checkpoint.empty() && scenario::keep_prepare_checkpoints(
+                                 pc, checkpoint, control.checkpoint_interval_s, control.resume)) {
+    // A resumed preparation starts part-way: its ETA runs from its first phase report (the
+    // particles' creation, redone first, says nothing of the phases' pace).
+    pc.on_progress = [&rep, report = pc.on_progress,
+                      restarted = false](const scenario::PrepareProgress& p) mutable {
+      if (!restarted && p.phase != "create") {
+        rep.restart_eta();
+        restarted = true;
+      }
+      report(p);
+    };
   }
   return spec::prepare_spec_bed(spec, pc);
 }

@@ -13,8 +13,10 @@
 #include <iostream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "service/cli/commands.hpp"
 #include "service/cli/read_input.hpp"
@@ -58,6 +60,8 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 extern "C" void on_signal(int) {
   g_interrupted.store(true);
 }
+
+using Clock = std::chrono::steady_clock;
 
 // Simulated seconds between checkpoints, as `boxdem run`'s: about 4 min of a paper bed's
 // compaction on 2 threads.
@@ -142,15 +146,23 @@ int cmd_prepare(int argc, char** argv) {
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   scenario::PrepareControl control;
   control.stop = &g_interrupted;
   control.progress_interval_s = 1.0;
   if (!quiet) {
-    control.on_progress = [t0](const scenario::PrepareProgress& p) {
-      const double elapsed =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const double eta = p.fraction > 0.02 ? elapsed * (1.0 - p.fraction) / p.fraction : -1.0;
+    // The ETA's rate is measured from the first report of a gravity phase: a resumed preparation
+    // starts part-way, and its redone particle creation says nothing of the phases' pace.
+    control.on_progress = [t0, base = std::optional<std::pair<Clock::time_point, double>>()](
+                              const scenario::PrepareProgress& p) mutable {
+      const auto now = Clock::now();
+      const double elapsed = std::chrono::duration<double>(now - t0).count();
+      if (!base && p.phase != "create") base.emplace(now, p.fraction);
+      double eta = -1.0;
+      if (base && p.fraction - base->second > 0.005) {
+        const double spent = std::chrono::duration<double>(now - base->first).count();
+        eta = spent * (1.0 - p.fraction) / (p.fraction - base->second);
+      }
       char buf[200];
       std::snprintf(buf, sizeof buf,
                     "prepare: %-7s %5.1f %%  sim %.3f s  dt %.2e s  ratio %.2e  speed %.2e m/s  "

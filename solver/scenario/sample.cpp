@@ -481,9 +481,13 @@ bool run_phase(World& w, const char* name, int stage, const PhaseSettings& phase
   rec.criterion = eq;
   double ratio = std::numeric_limits<double>::infinity();
   Motion motion;
-  progress.report(name, w.time() - cur.t0, stage, 0.0, ratio, 0.0, true);
   const auto wall_now = [&] { return cur.wall_before_s + seconds_since(t_wall); };
-  if (w.time() == cur.t0) checkpoint(cur.wall_before_s);
+  // A phase resumed part-way reports first after its first check, with the criterion's measures
+  // (a report without them would read lower, and the ETA would take the jump for progress).
+  if (w.time() == cur.t0) {
+    progress.report(name, 0.0, stage, 0.0, ratio, 0.0, true);
+    checkpoint(cur.wall_before_s);
+  }
   bool stopped = false;
   for (;;) {
     for (int i = 0; i < eq.check_every_steps; ++i) w.step();
