@@ -6,6 +6,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -49,22 +50,14 @@ std::string read_file_head(const std::filesystem::path& p) {
 class ProgressReporter {
  public:
   explicit ProgressReporter(const RunControl& c) : c_(c), start_(Clock::now()) {}
-  void report(const std::string& phase, int cycle, int cycles, double sim_t, double fraction,
-              bool force = false, double dt = 0.0, std::int64_t broken = -1,
-              double utilisation = -1.0) {
+  // `p` without percent and ETA, which are set here from `fraction` (0..1 over the whole run).
+  // Reports come at most every progress_interval_s unless forced.
+  void report(RunProgress p, double fraction, bool force = false) {
     if (!c_.on_progress) return;
     const auto now = Clock::now();
     if (!force && std::chrono::duration<double>(now - last_).count() < c_.progress_interval_s)
       return;
     last_ = now;
-    RunProgress p;
-    p.phase = phase;
-    p.cycle = cycle;
-    p.cycles_total = cycles;
-    p.sim_time_s = sim_t;
-    p.dt_s = dt;
-    p.broken_bonds = broken;
-    p.bond_utilisation = utilisation;
     p.percent = 100.0 * std::clamp(fraction, 0.0, 1.0);
     if (restart_) {
       restart_ = false;
@@ -94,7 +87,17 @@ scenario::PrepareControl prepare_control(const RunControl& c, ProgressReporter& 
   pc.stop = c.stop;
   pc.cancel = c.cancel;
   pc.on_progress = [&rep, share](const scenario::PrepareProgress& p) {
-    rep.report("preparing", 0, 0, p.phase_sim_time_s, share * p.fraction, false, p.time_step_s);
+    RunProgress r;
+    r.phase = "preparing";
+    r.stage = p.phase;
+    r.sim_time_s = p.phase_sim_time_s;
+    r.dt_s = p.time_step_s;
+    if (p.phase != "create" && p.phase != "trim" && std::isfinite(p.mean_force_ratio) &&
+        p.mean_force_ratio > 0.0) {
+      r.mean_force_ratio = p.mean_force_ratio;
+      r.mean_speed_m_per_s = p.mean_speed_m_per_s;
+    }
+    rep.report(r, share * p.fraction);
   };
   return pc;
 }
@@ -177,7 +180,9 @@ RunResult prepare_sample(const nlohmann::json& spec_json, const std::filesystem:
         (control.cancel && control.cancel->load()) ? RunOutcome::kCancelled : RunOutcome::kStopped;
     return r;
   }
-  rep.report("writing", 0, 0, 0.0, 1.0, true);
+  RunProgress writing;
+  writing.phase = "writing";
+  rep.report(writing, 1.0, true);
   scenario::write_bed_file(sample_file, bed, spec.bed);
   r.results_file = sample_file;
   r.summary = scenario::to_json(bed.stats);
@@ -233,8 +238,15 @@ RunResult run_box_test(const nlohmann::json& spec_json, const std::filesystem::p
   bc.cancel = control.cancel;
   bc.progress_interval_s = control.progress_interval_s;
   bc.on_progress = [&](const scenario::BoxTestProgress& p) {
-    rep.report(p.phase, p.cycle, p.cycles, p.t_s, share + (1.0 - share) * p.fraction, false, p.dt_s,
-               p.broken_bonds, p.bond_utilisation);
+    RunProgress r;
+    r.phase = p.phase;
+    r.cycle = p.cycle;
+    r.cycles_total = p.cycles;
+    r.sim_time_s = p.t_s;
+    r.dt_s = p.dt_s;
+    r.broken_bonds = p.broken_bonds;
+    r.bond_utilisation = p.bond_utilisation;
+    rep.report(r, share + (1.0 - share) * p.fraction);
   };
   bc.checkpoint_interval_s = control.checkpoint_interval_s;
   const std::string bed_name = bed_file.string();
@@ -253,7 +265,11 @@ RunResult run_box_test(const nlohmann::json& spec_json, const std::filesystem::p
     r.outcome = RunOutcome::kStopped;
     return r;
   }
-  rep.report("writing", spec.cycles, spec.cycles, test->world().time(), 1.0, true);
+  RunProgress writing;
+  writing.phase = "writing";
+  writing.cycle = writing.cycles_total = spec.cycles;
+  writing.sim_time_s = test->world().time();
+  rep.report(writing, 1.0, true);
   scenario::write_results(results_file, spec, test->record());
   r.outcome = RunOutcome::kCompleted;
   r.results_file = results_file;

@@ -12,13 +12,19 @@
 namespace boxdem {
 
 struct RunProgress {
-  std::string phase;  // "preparing", "loading", "writing"
-  int cycle = 0;      // current load cycle (1-based; 0 before loading starts)
+  std::string phase;  // "preparing", "seating", "loading", "writing"
+  // While preparing: "create", "settle", "compact", "relax" or "trim"; empty otherwise.
+  std::string stage;
+  int cycle = 0;  // current load cycle (1-based; 0 before loading starts)
   int cycles_total = 0;
   double sim_time_s = 0.0;  // simulated time within the current phase
   double percent = 0.0;     // 0..100 over the whole run
   double eta_s = -1.0;      // estimated wall seconds left; negative when unknown
   double dt_s = 0.0;        // the solver's current time step (0 when not stepping)
+  // While a preparation's gravity phase runs: its equilibrium measures (the phase ends when both
+  // stay below their criterion; see solver/scenario/sample.hpp); negative otherwise.
+  double mean_force_ratio = -1.0;
+  double mean_speed_m_per_s = -1.0;
   // Asperities broken so far in a breakage run (the events are in the results); -1 otherwise.
   std::int64_t broken_bonds = -1;
   // In a breakage run, the largest max(sigma / tensile, tau / shear strength) an asperity bond

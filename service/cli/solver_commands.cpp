@@ -117,9 +117,10 @@ int cmd_run(int argc, char** argv) {
       if (p.broken_bonds >= 0)
         std::snprintf(broken, sizeof broken, "  broken %lld (peak %.2f)",
                       static_cast<long long>(p.broken_bonds), std::max(0.0, p.bond_utilisation));
-      std::fprintf(stderr, "\r%-9s cycle %2d/%-2d  t %7.3f s  dt %8.2e s%s  %5.1f%%  ETA %s   ",
-                   p.phase.c_str(), p.cycle, p.cycles_total, p.sim_time_s, p.dt_s, broken,
-                   p.percent, format_eta(p.eta_s).c_str());
+      const std::string phase = p.stage.empty() ? p.phase : p.phase + " " + p.stage;
+      std::fprintf(stderr, "\r%-17s cycle %2d/%-2d  t %7.3f s  dt %8.2e s%s  %5.1f%%  ETA %s   ",
+                   phase.c_str(), p.cycle, p.cycles_total, p.sim_time_s, p.dt_s, broken, p.percent,
+                   format_eta(p.eta_s).c_str());
       std::fflush(stderr);
     };
   }

@@ -21,15 +21,19 @@ std::string host_name() {
 }
 
 json progress_json(const RunProgress& p) {
-  return {{"phase", p.phase},
-          {"cycle", p.cycle},
-          {"cycles_total", p.cycles_total},
-          {"sim_time_s", p.sim_time_s},
-          {"percent", p.percent},
-          {"eta_s", p.eta_s < 0 ? json(nullptr) : json(p.eta_s)},
-          {"dt_s", p.dt_s > 0 ? json(p.dt_s) : json(nullptr)},
-          {"broken_bonds", p.broken_bonds < 0 ? json(nullptr) : json(p.broken_bonds)},
-          {"bond_utilisation", p.bond_utilisation < 0 ? json(nullptr) : json(p.bond_utilisation)}};
+  return {
+      {"phase", p.phase},
+      {"stage", p.stage.empty() ? json(nullptr) : json(p.stage)},
+      {"mean_force_ratio", p.mean_force_ratio < 0 ? json(nullptr) : json(p.mean_force_ratio)},
+      {"mean_speed_m_per_s", p.mean_speed_m_per_s < 0 ? json(nullptr) : json(p.mean_speed_m_per_s)},
+      {"cycle", p.cycle},
+      {"cycles_total", p.cycles_total},
+      {"sim_time_s", p.sim_time_s},
+      {"percent", p.percent},
+      {"eta_s", p.eta_s < 0 ? json(nullptr) : json(p.eta_s)},
+      {"dt_s", p.dt_s > 0 ? json(p.dt_s) : json(nullptr)},
+      {"broken_bonds", p.broken_bonds < 0 ? json(nullptr) : json(p.broken_bonds)},
+      {"bond_utilisation", p.bond_utilisation < 0 ? json(nullptr) : json(p.bond_utilisation)}};
 }
 
 namespace {

@@ -1,16 +1,21 @@
-// Preparation checkpoints: a bed resumed from any checkpoint (mid-phase, at a phase's start, or
-// the one a stop writes) is the bed of a preparation that never stopped, bit for bit and on
-// another thread count; a checkpoint of other settings, or a damaged one, is refused.
+// Preparation checkpoints (and the progress a preparation reports): a bed resumed from any
+// checkpoint (mid-phase, at a phase's start, or the one a stop writes) is the bed of a preparation
+// that never stopped, bit for bit and on another thread count; a checkpoint of other settings, or a
+// damaged one, is refused.
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <unistd.h>
+
 #include <atomic>
 #include <cmath>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "solver/run.hpp"
 #include "tests/prepare/prepare_test_util.hpp"
 
 namespace boxdem::scenario {
@@ -158,6 +163,39 @@ TEST(PrepareResume, AStopWritesACheckpointThatResumesToTheSameBed) {
   ASSERT_EQ(stopped.stats.phases.size(), 2u);
   EXPECT_EQ(written, 3);  // settle start, compact start, the stop
   expect_same_bed(reference().bed, resume_from(last));
+}
+
+// The run interface's progress names the preparation's stage, in order, and gives the
+// equilibrium measures while a gravity phase runs.
+TEST(PrepareProgress, RunProgressNamesTheStageAndItsMeasures) {
+  std::vector<RunProgress> seen;
+  RunControl rc;
+  rc.threads = 1;
+  rc.progress_interval_s = 0.0;
+  rc.on_progress = [&seen](const RunProgress& p) { seen.push_back(p); };
+  const auto file = std::filesystem::temp_directory_path() /
+                    ("boxdem_stage_" + std::to_string(::getpid()) + ".h5");
+  const RunResult r = prepare_sample(nlohmann::json{{"preset", "tiny"}, {"seed", 2}}, file, rc);
+  std::filesystem::remove(file);
+  ASSERT_EQ(r.outcome, RunOutcome::kCompleted);
+  const std::vector<std::string> order = {"create", "settle", "compact", "relax", "trim"};
+  std::vector<std::string> stages;
+  for (const RunProgress& p : seen) {
+    if (p.phase != "preparing") continue;
+    if (stages.empty() || stages.back() != p.stage) stages.push_back(p.stage);
+    const bool gravity = p.stage == "settle" || p.stage == "compact" || p.stage == "relax";
+    if (!gravity) {
+      EXPECT_LT(p.mean_force_ratio, 0.0) << p.stage;
+    } else if (p.mean_force_ratio >= 0.0) {
+      EXPECT_GE(p.mean_speed_m_per_s, 0.0);
+    }
+  }
+  EXPECT_EQ(stages, order);
+  std::size_t measured = 0;
+  for (const RunProgress& p : seen) measured += p.mean_force_ratio > 0.0;
+  EXPECT_GT(measured, 3u);
+  EXPECT_EQ(seen.back().phase, "writing");
+  EXPECT_TRUE(seen.back().stage.empty());
 }
 
 TEST(PrepareResume, ACancelWritesNoCheckpoint) {

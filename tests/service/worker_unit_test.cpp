@@ -151,6 +151,33 @@ TEST_F(WorkerUnitTest, ProgressReachesTheJob) {
   EXPECT_EQ(seen["dt_s"], 3e-7);
   EXPECT_EQ(seen["broken_bonds"], 4);
   EXPECT_EQ(seen["bond_utilisation"], 0.25);
+  EXPECT_TRUE(seen["stage"].is_null());  // only a preparation has stages
+  EXPECT_TRUE(seen["mean_force_ratio"].is_null());
+}
+
+TEST_F(WorkerUnitTest, APreparationsStageAndMeasuresReachTheJob) {
+  const std::string id = submit();
+  json seen;
+  runner.script = {[&](const auto& out, const RunControl& c) {
+    RunProgress p;
+    p.phase = "preparing";
+    p.stage = "compact";
+    p.mean_force_ratio = 2.5e-2;
+    p.mean_speed_m_per_s = 4e-3;
+    c.on_progress(p);
+    boxdem::test::wait_until(
+        [&] {
+          seen = store.get_job(id)->progress;
+          return !seen.is_null();
+        },
+        5, 20);
+    return complete(out);
+  }};
+  Worker(config(), store, runner).run();
+  EXPECT_EQ(seen["phase"], "preparing");
+  EXPECT_EQ(seen["stage"], "compact");
+  EXPECT_EQ(seen["mean_force_ratio"], 2.5e-2);
+  EXPECT_EQ(seen["mean_speed_m_per_s"], 4e-3);
 }
 
 TEST_F(WorkerUnitTest, ALostLeaseIsAbandonedWithoutWriting) {
