@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 
 #include "solver/core/error.hpp"
@@ -109,6 +110,11 @@ scenario::PreparedBed prepare_with_checkpoints(const spec::JobSpec& spec, const 
                                                ProgressReporter& rep, double share,
                                                const std::filesystem::path& checkpoint) {
   scenario::PrepareControl pc = prepare_control(control, rep, share);
+  // A checkpoint this preparation cannot continue (another build's, or damaged) costs only the
+  // time it saved: the bed is redone from its seed, and the reason goes to the log.
+  pc.on_refused_checkpoint = [&checkpoint](const std::string& why) {
+    std::cerr << "boxdem: " << why << "; preparing " << checkpoint.string() << "'s bed afresh\n";
+  };
   if (!checkpoint.empty() && scenario::keep_prepare_checkpoints(
                                  pc, checkpoint, control.checkpoint_interval_s, control.resume)) {
     // A resumed preparation starts part-way: its ETA runs from its first phase report (the

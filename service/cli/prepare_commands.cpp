@@ -175,8 +175,18 @@ int cmd_prepare(int argc, char** argv) {
   }
 
   try {
+    // Without --resume an earlier preparation's checkpoint is not written over: it may hold
+    // half an hour of a paper bed.
+    if (!resume && std::filesystem::exists(checkpoint)) {
+      std::cerr << "boxdem prepare: " << checkpoint
+                << " exists; continue it with --resume, or remove it to prepare afresh\n";
+      return 2;
+    }
     if (scenario::keep_prepare_checkpoints(control, checkpoint, kCheckpointInterval_s, resume)) {
-      std::cerr << "boxdem prepare: resuming from " << checkpoint << "\n";
+      const scenario::PrepareCheckpointInfo at =
+          scenario::describe_prepare_checkpoint(control.resume_state);
+      std::cerr << "boxdem prepare: resuming from " << checkpoint << " (" << at.phase << ", "
+                << at.phase_time_s << " s simulated into it)\n";
     } else if (resume) {
       std::cerr << "boxdem prepare: no preparation checkpoint in " << checkpoint
                 << "; preparing from the start\n";

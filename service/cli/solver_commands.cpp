@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -128,7 +129,11 @@ int cmd_run(int argc, char** argv) {
     const RunResult r = run_box_test(spec, out_path, control);
     if (!quiet) std::fprintf(stderr, "\n");
     if (r.outcome == RunOutcome::kStopped) {
-      std::cerr << "boxdem: stopped; checkpoint in " << checkpoint << " (resume with --resume)\n";
+      if (std::filesystem::exists(checkpoint)) {
+        std::cerr << "boxdem: stopped; checkpoint in " << checkpoint << " (resume with --resume)\n";
+      } else {
+        std::cerr << "boxdem: stopped while the bed's particles were made; no checkpoint\n";
+      }
       return 3;
     }
     if (r.outcome == RunOutcome::kCancelled) return 4;

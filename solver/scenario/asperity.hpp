@@ -133,6 +133,7 @@ class AsperityFactory : public ParticleFactory {
   AsperityFactory(const AsperitySettings& s, const BallastSettings& ballast);
 
   std::string model() const override { return "asperity"; }
+  std::string settings_json() const override { return to_json(settings_).dump(); }
   ParticleDraft draw(Rng& rng) override;
   double mean_particle_volume_m3() const override;
 

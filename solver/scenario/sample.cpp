@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <numeric>
@@ -15,6 +16,7 @@
 #include <unordered_set>
 
 #include "solver/core/error.hpp"
+#include "solver/core/version.hpp"
 #include "solver/geometry/shapes.hpp"
 #include "solver/geometry/stl.hpp"
 #include "solver/io/bytes.hpp"
@@ -367,15 +369,52 @@ struct PhaseCursor {
 
 constexpr std::uint32_t kPrepareStateVersion = 1;
 
-// What a preparation checkpoint must match to be resumed: the settings and the particles made.
+// FNV-1a over the bodies and pebbles as created: the particles made, and where they were put.
+// (Not over World::save_state, whose settings structs carry padding bytes of no set value.)
+class CreationHash {
+ public:
+  template <class T>
+  void add(const std::vector<T>& v) {
+    const auto* p = reinterpret_cast<const unsigned char*>(v.data());
+    for (std::size_t i = 0; i < v.size() * sizeof(T); ++i) {
+      h_ ^= p[i];
+      h_ *= 1099511628211ull;
+    }
+  }
+  std::uint64_t value() const { return h_; }
+
+ private:
+  std::uint64_t h_ = 1469598103934665603ull;
+};
+
+std::uint64_t creation_hash(const World& w) {
+  CreationHash h;
+  const Bodies& b = w.bodies();
+  h.add(b.x);
+  h.add(b.q);
+  h.add(b.mass);
+  h.add(b.inertia);
+  h.add(b.pebble_begin);
+  h.add(w.pebbles().offset);
+  h.add(w.pebbles().radius);
+  h.add(w.pebbles().material);
+  return h.value();
+}
+
+// What a preparation checkpoint must match to be resumed: the settings, the particle's own
+// settings, and the World as created (which also tells a build that makes other particles).
 std::string prepare_fingerprint(const ParticleFactory& factory, const BallastSettings& ballast,
                                 const PrepareSettings& prepare, std::size_t created,
-                                std::size_t bodies) {
+                                const World& w) {
   BedSettings s{ballast, prepare};
+  char hash[32];
+  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(creation_hash(w)));
   return nlohmann::json{{"model", factory.model()},
                         {"settings", to_json(s)},
+                        {"particle_settings", nlohmann::json::parse(factory.settings_json())},
                         {"particles_created", created},
-                        {"bodies_created", bodies}}
+                        {"bodies_created", w.bodies().size()},
+                        {"created_world_hash", hash}}
       .dump();
 }
 
@@ -399,6 +438,7 @@ std::string first_difference(const nlohmann::json& a, const nlohmann::json& b,
 
 struct PrepareState {
   std::string fingerprint;
+  double time_s = 0.0;         // the World's time at the checkpoint
   double wall_before_s = 0.0;  // whole-preparation wall time of earlier segments
   BedStatistics stats;         // creation's figures and the finished phases
   PhaseCursor cursor;
@@ -410,6 +450,7 @@ std::string save_prepare_state(const PrepareState& s) {
   w.tag("BXPR");
   w.put(kPrepareStateVersion);
   w.put_string(s.fingerprint);
+  w.put(s.time_s);
   w.put(s.wall_before_s);
   w.put_string(to_json(s.stats).dump());
   const PhaseCursor& c = s.cursor;
@@ -435,6 +476,7 @@ PrepareState load_prepare_state(const std::string& bytes) {
   }
   PrepareState s;
   s.fingerprint = r.get_string();
+  s.time_s = r.get<double>();
   s.wall_before_s = r.get<double>();
   s.stats = statistics_from_json(nlohmann::json::parse(r.get_string()));
   PhaseCursor& c = s.cursor;
@@ -484,12 +526,17 @@ bool run_phase(World& w, const char* name, int stage, const PhaseSettings& phase
   const auto wall_now = [&] { return cur.wall_before_s + seconds_since(t_wall); };
   // A phase resumed part-way reports first after its first check, with the criterion's measures
   // (a report without them would read lower, and the ETA would take the jump for progress).
+  bool stopped = false;
   if (w.time() == cur.t0) {
     progress.report(name, 0.0, stage, 0.0, ratio, 0.0, true);
-    checkpoint(cur.wall_before_s);
+    // A cancel that came while the previous phase (or creation) ended writes nothing.
+    if (cancel_requested(control)) {
+      stopped = true;
+    } else {
+      checkpoint(cur.wall_before_s);
+    }
   }
-  bool stopped = false;
-  for (;;) {
+  while (!stopped) {
     for (int i = 0; i < eq.check_every_steps; ++i) w.step();
     ratio = w.mean_force_ratio(kBallastGroup);
     motion = ballast_motion(w);
@@ -536,6 +583,19 @@ bool is_prepare_checkpoint(std::string_view bytes) {
   return bytes.substr(0, 4) == "BXPR";
 }
 
+PrepareCheckpointInfo describe_prepare_checkpoint(const std::string& bytes) {
+  const PrepareState s = load_prepare_state(bytes);
+  static constexpr const char* kNames[3] = {"settle", "compact", "relax"};
+  PrepareCheckpointInfo info;
+  info.phase = kNames[s.cursor.phase];
+  info.phase_time_s = s.time_s - s.cursor.t0;
+  info.finished_phases = s.stats.phases.size();
+  info.sustained_checks = s.cursor.sustained;
+  info.segments = s.stats.segments;
+  info.wall_time_s = s.wall_before_s;
+  return info;
+}
+
 PreparedBed prepare_bed(const BallastSettings& ballast, const PrepareSettings& prepare,
                         const PrepareControl& control) {
   validate(ballast, prepare);
@@ -548,7 +608,20 @@ PreparedBed prepare_bed(ParticleFactory& factory, const BallastSettings& ballast
   validate(ballast, prepare);
   const auto t_start = Clock::now();
   std::optional<PrepareState> resumed;
-  if (!control.resume_state.empty()) resumed = load_prepare_state(control.resume_state);
+  // An unusable checkpoint either throws or, where the caller would rather start afresh (the
+  // service: a preparation is redone from its seed), is reported and set aside.
+  const auto refuse = [&](const std::string& why) {
+    if (!control.on_refused_checkpoint) throw std::invalid_argument(why);
+    control.on_refused_checkpoint(why);
+    resumed.reset();
+  };
+  if (!control.resume_state.empty()) {
+    try {
+      resumed = load_prepare_state(control.resume_state);
+    } catch (const std::exception& e) {
+      refuse(std::string("the preparation checkpoint cannot be read: ") + e.what());
+    }
+  }
   ProgressReporter progress(control);
   progress.report("create", 0.0, 0, 0.0, 0.0, 0.0, true);
 
@@ -660,22 +733,37 @@ PreparedBed prepare_bed(ParticleFactory& factory, const BallastSettings& ballast
   st.create_wall_time_s = seconds_since(t_start);
 
   // ---- settle, compact, relax ---------------------------------------------------------------
-  const std::string fingerprint =
-      prepare_fingerprint(factory, ballast, prepare, n_create, w.bodies().size());
+  const std::string fingerprint = prepare_fingerprint(factory, ballast, prepare, n_create, w);
   PhaseCursor cur;
   double wall_before = 0.0;  // wall time of the segments before this one
   if (resumed) {
     if (resumed->fingerprint != fingerprint) {
       const auto then = nlohmann::json::parse(resumed->fingerprint);
       const auto now = nlohmann::json::parse(fingerprint);
-      const std::string where = first_difference(then, now, "");
-      throw std::invalid_argument(
-          "the preparation checkpoint was written for other settings or particles (" + where +
-          ": " + then.at(nlohmann::json::json_pointer(where)).dump() + " there, " +
-          now.at(nlohmann::json::json_pointer(where)).dump() +
-          " now); remove it to prepare afresh");
+      // The settings first: a seed or setting that differs also changes the World's hash.
+      std::string where;
+      for (const char* key : {"settings", "particle_settings", "model", "particles_created",
+                              "bodies_created", "created_world_hash"}) {
+        if (then.value(key, nlohmann::json()) != now.value(key, nlohmann::json())) {
+          where = then.contains(key) ? first_difference(then[key], now[key], std::string("/") + key)
+                                     : "";
+          break;
+        }
+      }
+      refuse("the preparation checkpoint was written for other settings or particles (" + where +
+             ": " + then.at(nlohmann::json::json_pointer(where)).dump() + " there, " +
+             now.at(nlohmann::json::json_pointer(where)).dump() +
+             " now); remove it to prepare afresh");
     }
+  }
+  st.segments = 1;
+  st.code_versions = {version_string()};
+  if (resumed) {
     w.load_state(resumed->world);
+    st.segments = resumed->stats.segments + 1;
+    st.code_versions = resumed->stats.code_versions;
+    if (st.code_versions.empty() || st.code_versions.back() != version_string())
+      st.code_versions.push_back(version_string());
     st.phases = resumed->stats.phases;
     st.create_wall_time_s = resumed->stats.create_wall_time_s;
     cur = resumed->cursor;
@@ -690,6 +778,7 @@ PreparedBed prepare_bed(ParticleFactory& factory, const BallastSettings& ballast
       if (!control.on_checkpoint) return;
       PrepareState s;
       s.fingerprint = fingerprint;
+      s.time_s = w.time();
       s.wall_before_s = wall_before + seconds_since(t_start);
       s.stats = st;  // creation's figures and the finished phases
       s.cursor = cur;

@@ -166,6 +166,10 @@ struct PrepareControl {
   // must be those that wrote it (checked: std::invalid_argument otherwise). The bed is the same,
   // bit for bit, as one prepared without stopping, on any thread count.
   std::string resume_state;
+  // Set: a resume_state that cannot be used (unreadable, another version, other settings or
+  // particles) is reported here and the preparation starts afresh. Unset: it throws
+  // std::invalid_argument naming the first field that differs.
+  std::function<void(const std::string& why)> on_refused_checkpoint;
 };
 
 // ---- results -------------------------------------------------------------------------------
@@ -219,6 +223,9 @@ struct BedStatistics {
   double wall_time_s = 0.0;
   double create_wall_time_s = 0.0;  // templates (bubble pack) and placement
   int threads = 1;
+  // Segments the preparation ran in (1 without a stop), and the builds that ran them, in order.
+  int segments = 1;
+  std::vector<std::string> code_versions;
   std::vector<PhaseRecord> phases;  // settle, compact, relax
   // Whether the bed ended at equilibrium: its last phase, the relaxation, met its criterion. The
   // phases' own flags say which of the others did (the paper preset's settling only pours the
@@ -256,6 +263,17 @@ struct PreparedBed {
 
 // Whether `bytes` are a preparation checkpoint (PrepareControl::on_checkpoint's).
 bool is_prepare_checkpoint(std::string_view bytes);
+
+// Where a preparation checkpoint stands. Throws as resuming from it would for damaged bytes.
+struct PrepareCheckpointInfo {
+  std::string phase;          // the phase it continues: "settle", "compact" or "relax"
+  double phase_time_s = 0.0;  // simulated time into that phase
+  std::size_t finished_phases = 0;
+  int sustained_checks = 0;  // consecutive checks so far that met the phase's criterion
+  int segments = 0;          // segments of the preparation before this checkpoint's resume
+  double wall_time_s = 0.0;  // wall time spent up to it, all segments
+};
+PrepareCheckpointInfo describe_prepare_checkpoint(const std::string& bytes);
 
 // The factory the settings describe (the paper's rigid clumps). Shapes that are not library names
 // are read as STL files. Throws std::invalid_argument / std::runtime_error naming what is wrong.

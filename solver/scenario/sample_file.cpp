@@ -342,7 +342,11 @@ bool keep_prepare_checkpoints(PrepareControl& control, const std::filesystem::pa
   ss << in.rdbuf();
   if (!in && !in.eof()) throw std::runtime_error("cannot read the checkpoint " + path.string());
   std::string bytes = ss.str();
-  if (!is_prepare_checkpoint(bytes)) return false;
+  if (!is_prepare_checkpoint(bytes)) {
+    throw std::runtime_error(path.string() +
+                             " is not a preparation checkpoint (a box test's?); name another "
+                             "--checkpoint file, or remove it to prepare afresh");
+  }
   control.resume_state = std::move(bytes);
   return true;
 }

@@ -65,7 +65,8 @@ LoadedBed load_bed(const std::filesystem::path& path, World& w);
 // Preparation checkpoints kept in a file (PrepareControl::on_checkpoint and resume_state): from
 // here on `control` writes each one to `path`, atomically, every `interval_s` simulated seconds.
 // With `resume`, a preparation checkpoint already in `path` is continued; returns whether there
-// was one. A file there that holds something else (a box test's checkpoint) is left alone.
+// was one. With `resume` and a file there that is not a preparation checkpoint (a box test's),
+// throws std::runtime_error naming it rather than write over it.
 bool keep_prepare_checkpoints(PrepareControl& control, const std::filesystem::path& path,
                               double interval_s, bool resume);
 

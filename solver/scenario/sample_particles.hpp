@@ -62,6 +62,9 @@ class ParticleFactory {
   // Expected solid (mesh) volume of one particle, for choosing how many to create.
   virtual double mean_particle_volume_m3() const = 0;
   virtual std::vector<std::string> shape_names() const { return {}; }
+  // The particle's own settings as JSON text when they are not in BallastSettings ("null" when
+  // there are none), so that a preparation checkpoint can tell them apart.
+  virtual std::string settings_json() const { return "null"; }
   // Bond kinds the drafts' bonds refer to.
   virtual std::vector<BondKind> bond_kinds() const { return {}; }
 

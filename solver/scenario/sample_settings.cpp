@@ -311,6 +311,8 @@ json to_json(const BedStatistics& s) {
           {"wall_time_s", s.wall_time_s},
           {"create_wall_time_s", s.create_wall_time_s},
           {"threads", s.threads},
+          {"segments", s.segments},
+          {"code_versions", s.code_versions},
           {"equilibrium_reached", s.equilibrium_reached()},
           {"phases", phases}};
 }
@@ -339,6 +341,8 @@ BedStatistics statistics_from_json(const json& j) {
   s.wall_time_s = j.value("wall_time_s", 0.0);
   s.create_wall_time_s = j.value("create_wall_time_s", 0.0);
   s.threads = j.value("threads", 1);
+  s.segments = j.value("segments", 1);
+  s.code_versions = j.value("code_versions", std::vector<std::string>{});
   for (const auto& p : j.value("phases", json::array())) {
     PhaseRecord r;
     r.name = p.value("name", "");

@@ -280,10 +280,14 @@ TEST_F(BreakageSmoke, ScaledAsperitiesKeepTheirInertiaWhenReleasedAndResume) {
   {
     std::string other = checkpoints[pick];
     const std::string mine = version_string();
-    const auto at = other.rfind(mine);
-    ASSERT_NE(at, std::string::npos);
+    // Every mention of this build (the bed's statistics name it too) becomes another's.
     const std::string theirs(mine.size(), 'x');
-    other.replace(at, mine.size(), theirs);
+    std::size_t replaced = 0;
+    for (auto at = other.find(mine); at != std::string::npos; at = other.find(mine, at)) {
+      other.replace(at, mine.size(), theirs);
+      ++replaced;
+    }
+    ASSERT_GT(replaced, 0u);
     const scenario::BoxTest c2(spec, other);
     EXPECT_EQ(c2.record().code_versions, (std::vector<std::string>{theirs, mine}));
   }

@@ -7,15 +7,18 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "solver/run.hpp"
+#include "solver/scenario/asperity.hpp"
 #include "tests/prepare/prepare_test_util.hpp"
 
 namespace boxdem::scenario {
@@ -136,6 +139,14 @@ TEST(PrepareResume, FromMidSettlingAtCompactionStartAndMidRelaxationSameBedBitFo
   expect_same_bed(r.bed, resume_from(r.checkpoints[compact_start], 2));
   const PreparedBed tail = resume_from(r.checkpoints[last], 2);
   expect_same_bed(r.bed, tail);
+  EXPECT_EQ(r.bed.stats.segments, 1);
+  EXPECT_EQ(tail.stats.segments, 2);
+  EXPECT_EQ(tail.stats.code_versions, r.bed.stats.code_versions);
+  const PrepareCheckpointInfo info = describe_prepare_checkpoint(r.checkpoints[last]);
+  EXPECT_EQ(info.phase, "relax");
+  EXPECT_EQ(info.finished_phases, 2u);
+  EXPECT_GT(info.phase_time_s, 0.0);
+  EXPECT_EQ(describe_prepare_checkpoint(r.checkpoints[compact_start]).phase_time_s, 0.0);
   // Wall time counts the segments before the resume too: the whole bed's at least its phases'.
   double phases_wall = 0.0;
   for (const auto& p : tail.stats.phases) phases_wall += p.wall_time_s;
@@ -198,7 +209,10 @@ TEST(PrepareProgress, RunProgressNamesTheStageAndItsMeasures) {
   EXPECT_TRUE(seen.back().stage.empty());
 }
 
-TEST(PrepareResume, ACancelWritesNoCheckpoint) {
+// Prepares resume_settings(7) with a cancel raised at the first progress report `when` accepts;
+// gives the bed and the phase each checkpoint was written in.
+std::pair<PreparedBed, std::vector<std::string>> cancelled_when(
+    const std::function<bool(const PrepareProgress&)>& when) {
   const BedSettings s = resume_settings(7);
   std::atomic<bool> cancel{false};
   std::vector<std::string> phases;
@@ -208,14 +222,102 @@ TEST(PrepareResume, ACancelWritesNoCheckpoint) {
   c.progress_interval_s = 0.0;
   c.on_progress = [&](const PrepareProgress& p) {
     phase = p.phase;
-    if (p.phase == "compact" && p.phase_sim_time_s > 0.005) cancel = true;
+    if (when(p)) cancel = true;
   };
   c.on_checkpoint = [&](const std::string&) { phases.push_back(phase); };
-  const PreparedBed bed = prepare_bed(s.ballast, s.prepare, c);
+  PreparedBed bed = prepare_bed(s.ballast, s.prepare, c);
+  return {std::move(bed), phases};
+}
+
+TEST(PrepareResume, ACancelWritesNoCheckpoint) {
+  const auto [bed, phases] = cancelled_when(
+      [](const PrepareProgress& p) { return p.phase == "compact" && p.phase_sim_time_s > 0.005; });
   EXPECT_FALSE(bed.completed);
   ASSERT_EQ(bed.stats.phases.size(), 2u);
   EXPECT_GT(bed.stats.phases[1].sim_time_s, 0.005);
   EXPECT_EQ(phases, (std::vector<std::string>{"settle", "compact"}));  // the phase starts only
+}
+
+// A cancel that comes while a phase ends (its last block reached the cap) ends the preparation
+// before the next phase writes its start checkpoint.
+TEST(PrepareResume, ACancelAsAPhaseEndsWritesNoCheckpointForTheNext) {
+  const double cap = resume_settings(7).prepare.settle.max_time_s;
+  // The settling's last report, forced once the phase is over.
+  const auto [bed, phases] = cancelled_when(
+      [cap](const PrepareProgress& p) { return p.phase == "settle" && p.phase_sim_time_s >= cap; });
+  EXPECT_FALSE(bed.completed);
+  ASSERT_EQ(bed.stats.phases.size(), 2u);
+  EXPECT_EQ(bed.stats.phases[1].steps, 0u);
+  EXPECT_EQ(phases, std::vector<std::string>{"settle"});
+}
+
+// A phase resumed while its criterion is being sustained (met at some checks, not yet at
+// sustain_checks of them) ends where the uninterrupted one does: the count is in the checkpoint.
+TEST(PrepareResume, ResumedWhileEquilibriumIsBeingSustained) {
+  BedSettings s = resume_settings(9);
+  s.prepare.relax.equilibrium.max_mean_force_ratio = 1e9;  // met at every check
+  s.prepare.relax.equilibrium.max_mean_speed_m_per_s = 1e9;
+  s.prepare.relax.equilibrium.sustain_checks = 8;
+  s.prepare.relax.max_time_s = 1.0;
+  std::string mid;  // a relax checkpoint with the criterion met at some checks, not yet enough
+  int sustained_max = 0;
+  PrepareControl c;
+  c.checkpoint_interval_s = 1e-9;  // one at every check
+  c.on_checkpoint = [&](const std::string& bytes) {
+    const PrepareCheckpointInfo info = describe_prepare_checkpoint(bytes);
+    if (info.phase != "relax") return;
+    sustained_max = std::max(sustained_max, info.sustained_checks);
+    if (info.sustained_checks == 4) mid = bytes;
+  };
+  const PreparedBed ref = prepare_bed(s.ballast, s.prepare, c);
+  ASSERT_TRUE(ref.completed);
+  ASSERT_TRUE(ref.stats.phases[2].equilibrium_reached);
+  EXPECT_EQ(sustained_max, 7);  // the eighth check ends the phase before a checkpoint
+  ASSERT_FALSE(mid.empty());
+  PrepareControl r;
+  r.resume_state = mid;
+  const PreparedBed resumed = prepare_bed(s.ballast, s.prepare, r);
+  ASSERT_TRUE(resumed.completed);
+  EXPECT_EQ(resumed.stats.phases[2].steps, ref.stats.phases[2].steps);
+  EXPECT_TRUE(resumed.stats.phases[2].equilibrium_reached);
+  EXPECT_EQ(resumed.stats.segments, 2);
+  testing::expect_same_bodies(ref.world, resumed.world);
+}
+
+// The asperity particle's own settings are part of what a checkpoint must match, even where the
+// particle count would not tell (clump_count given).
+TEST(PrepareResume, AnAsperityBedsCheckpointNamesItsParticleSettings) {
+  BedSettings b = bed_preset("tiny");
+  b.ballast.clump_count = 12;
+  b.prepare.seed = 3;
+  AsperitySettings a;
+  std::string ck;
+  PrepareControl c;
+  c.on_checkpoint = [&ck](const std::string& bytes) {
+    if (ck.empty()) ck = bytes;
+  };
+  const PreparedBed ref = prepare_asperity_bed(a, b.ballast, b.prepare, c);
+  ASSERT_TRUE(ref.completed);
+  ASSERT_FALSE(ck.empty());
+  a.asperity_radius_ratio = 0.15;
+  PrepareControl r;
+  r.resume_state = ck;
+  try {
+    (void)prepare_asperity_bed(a, b.ballast, b.prepare, r);
+    ADD_FAILURE() << "an r/R 0.10 checkpoint resumed an r/R 0.15 bed";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("/particle_settings/asperity_radius_ratio: 0.1 there, "
+                                         "0.15 now"),
+              std::string::npos)
+        << e.what();
+  }
+  // With a refusal handler the preparation starts afresh instead, and says why.
+  std::string why;
+  r.on_refused_checkpoint = [&why](const std::string& w) { why = w; };
+  const PreparedBed fresh = prepare_asperity_bed(a, b.ballast, b.prepare, r);
+  EXPECT_TRUE(fresh.completed);
+  EXPECT_EQ(fresh.stats.segments, 1);
+  EXPECT_NE(why.find("asperity_radius_ratio"), std::string::npos) << why;
 }
 
 TEST(PrepareResume, OtherSettingsOrDamagedBytesAreRefused) {

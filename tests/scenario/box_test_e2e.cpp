@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -351,7 +352,7 @@ TEST(BoxTestCheckpoint, KillNineAndResumeIsBitIdentical) {
 TEST(BoxTestCheckpoint, PrepareKilledAndResumedWritesTheSameSample) {
   const fs::path spec = scratch("prep.json");
   // Phases longer than the CLI's checkpoint interval (0.25 s simulated), so that each writes one
-  // within it: settle's start, settle at 0.25 s, compact's start, compact at 0.25 s, relax's start.
+  // within it.
   {
     std::ofstream(spec) << json{{"preset", "tiny"},
                                 {"seed", 4},
@@ -372,27 +373,26 @@ TEST(BoxTestCheckpoint, PrepareKilledAndResumedWritesTheSameSample) {
 
   const pid_t pid = spawn("prepare", spec, res, ck);
   ASSERT_GE(pid, 0);
-  // Checkpoints are renamed into place whole, so each change of the file's time is a new one.
+  // Checkpoints are renamed into place whole, so a read sees one complete checkpoint or none.
+  // Killed once one stands within the compaction (past its start).
   bool killed = false;
-  int seen = 0;
-  fs::file_time_type last{};
   for (int i = 0; i < 30000 && !killed; ++i) {
-    std::error_code ec;
-    const auto t = fs::last_write_time(ck, ec);
-    if (!ec && t != last) {
-      last = t;
-      if (++seen == 4) {  // within the compaction (a missed one makes it relax's start)
+    std::ifstream in(ck, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (scenario::is_prepare_checkpoint(bytes)) {
+      const scenario::PrepareCheckpointInfo at = scenario::describe_prepare_checkpoint(bytes);
+      if (at.phase == "compact" && at.phase_time_s > 0.0) {
         ::kill(pid, SIGKILL);
         killed = true;
       }
     }
     int wst = 0;
-    if (::waitpid(pid, &wst, WNOHANG) == pid) break;
+    if (!killed && ::waitpid(pid, &wst, WNOHANG) == pid) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   int wst = 0;
   ::waitpid(pid, &wst, 0);
-  ASSERT_TRUE(killed) << "the preparation ended before its fourth checkpoint";
+  ASSERT_TRUE(killed) << "the preparation ended before a checkpoint within its compaction";
   EXPECT_FALSE(fs::exists(res));
 
   const std::string resumed =
@@ -400,7 +400,8 @@ TEST(BoxTestCheckpoint, PrepareKilledAndResumedWritesTheSameSample) {
                       ck.string() + " --resume --quiet --threads 1 2>&1",
                   &st);
   ASSERT_EQ(st, 0) << resumed;
-  EXPECT_NE(resumed.find("resuming from"), std::string::npos) << resumed;
+  EXPECT_NE(resumed.find("resuming from " + ck.string() + " (compact, "), std::string::npos)
+      << resumed;
   EXPECT_FALSE(fs::exists(ck));
   World wa, wb;
   const scenario::LoadedBed a = scenario::load_bed(ref, wa);
@@ -414,9 +415,29 @@ TEST(BoxTestCheckpoint, PrepareKilledAndResumedWritesTheSameSample) {
   }
   EXPECT_EQ(a.stats.particles_kept, b.stats.particles_kept);
   EXPECT_EQ(a.stats.porosity, b.stats.porosity);
+  EXPECT_EQ(a.stats.segments, 1);
+  EXPECT_EQ(b.stats.segments, 2);
   ASSERT_EQ(a.stats.phases.size(), b.stats.phases.size());
   for (std::size_t i = 0; i < a.stats.phases.size(); ++i)
     EXPECT_EQ(a.stats.phases[i].steps, b.stats.phases[i].steps) << a.stats.phases[i].name;
+
+  // An existing checkpoint is not written over without --resume, and --resume does not take a
+  // box test's checkpoint for a preparation's.
+  const fs::path other = scratch("prep_other.h5"), box_ck = scratch("prep_other.ckpt");
+  { std::ofstream(box_ck) << "BXCK not a preparation"; }
+  const std::string base = bin + " prepare " + spec.string() + " -o " + other.string() +
+                           " --checkpoint " + box_ck.string() + " --quiet --threads 1";
+  std::string said = run_capture(base + " 2>&1", &st);
+  EXPECT_EQ(WEXITSTATUS(st), 2) << said;
+  EXPECT_NE(said.find("exists; continue it with --resume"), std::string::npos) << said;
+  said = run_capture(base + " --resume 2>&1", &st);
+  EXPECT_NE(st, 0) << said;
+  EXPECT_NE(said.find("is not a preparation checkpoint"), std::string::npos) << said;
+  EXPECT_FALSE(fs::exists(other));
+  std::ifstream in(box_ck);
+  std::string kept;
+  std::getline(in, kept);
+  EXPECT_EQ(kept, "BXCK not a preparation");
 }
 
 // `boxdem prepare` takes a job spec (here a breakage one), and `boxdem run` refuses a sample, or

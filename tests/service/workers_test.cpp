@@ -10,8 +10,12 @@
 #include <optional>
 #include <set>
 
-#include "harness.hpp"
+// Eigen before the harness: its socket headers bring <resolv.h>, whose _res macro breaks Eigen.
+#include "solver/model/world.hpp"
 #include "solver/run.hpp"
+#include "solver/scenario/sample_file.hpp"
+// (clang-format: keep this order)
+#include "harness.hpp"
 
 namespace {
 
@@ -185,6 +189,15 @@ TEST_F(WorkersTest, KilledWorkerResumesTheBedPreparationFromItsCheckpoint) {
   ASSERT_GE(prepared["attempts"].size(), 2u);
   EXPECT_EQ(prepared["attempts"][0]["outcome"], "lost");
   EXPECT_EQ(prepared["attempts"].back()["resumed_from"], prepared["attempts"][0]["id"]);
+  // The bed itself says it was made in two segments: the preparation read the checkpoint, rather
+  // than being handed it and starting over.
+  const fs::path sample = data / "samples" / done["sample_id"].get<std::string>() /
+                          (prepared["attempts"].back()["id"].get<std::string>() + ".bed");
+  {
+    boxdem::World w;
+    const boxdem::scenario::LoadedBed made = boxdem::scenario::load_bed(sample, w);
+    EXPECT_EQ(made.stats.segments, 2);
+  }
 
   // The reference, in this process: the same spec prepared and run without a stop.
   const fs::path bed = dir.path() / "ref_bed.h5", out = dir.path() / "ref.h5";
