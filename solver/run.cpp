@@ -7,9 +7,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <iostream>
-#include <sstream>
+#include <optional>
 
 #include "solver/core/error.hpp"
 #include "solver/io/atomic.hpp"
@@ -31,21 +30,6 @@ using Clock = std::chrono::steady_clock;
 // Share of the progress bar given to preparation when a run prepares its own bed: preparation
 // simulates a few seconds of settling, comparable to a short loading run.
 constexpr double kPrepareShare = 0.35;
-
-std::string read_file(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string read_file_head(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::string head(4, '\0');
-  in.read(head.data(), 4);
-  head.resize(static_cast<std::size_t>(in.gcount()));
-  return head;
-}
 
 // Reports progress with an ETA from the wall time spent on the fraction done so far.
 class ProgressReporter {
@@ -147,8 +131,7 @@ struct Checkpoint {
   std::string state;
 };
 
-Checkpoint read_checkpoint(const std::filesystem::path& path) {
-  const std::string bytes = read_file(path);
+Checkpoint parse_checkpoint(const std::string& bytes) {
   io::ByteReader r(bytes);
   r.expect("BXCK");
   Checkpoint c;
@@ -207,10 +190,14 @@ RunResult run_box_test(const nlohmann::json& spec_json, const std::filesystem::p
   double share = control.sample_file.empty() ? kPrepareShare : 0.0;
   // The checkpoint may be the preparation's (the run stopped before loading began): that one is
   // continued by the preparation below.
+  std::optional<Checkpoint> box_checkpoint;
   if (control.resume && !control.checkpoint_path.empty() &&
-      std::filesystem::exists(control.checkpoint_path) &&
-      !scenario::is_prepare_checkpoint(read_file_head(control.checkpoint_path))) {
-    Checkpoint ck = read_checkpoint(control.checkpoint_path);
+      std::filesystem::exists(control.checkpoint_path)) {
+    const std::string bytes = io::read_file(control.checkpoint_path);
+    if (!scenario::is_prepare_checkpoint(bytes)) box_checkpoint = parse_checkpoint(bytes);
+  }
+  if (box_checkpoint) {
+    Checkpoint& ck = *box_checkpoint;
     if (ck.spec != spec_text) {
       throw SolverError("the checkpoint " + control.checkpoint_path.string() +
                         " belongs to another spec; remove it or run without --resume");

@@ -313,8 +313,7 @@ std::string find_or_create_sample(Connection& c, const NewJob& job,
 std::string sample_mismatch(const std::string& stored_key, const NewJob& job) {
   std::string detail = "was prepared for another bed";
   try {
-    if (const auto d =
-            spec::json_difference(json::parse(stored_key), json::parse(job.sample_key))) {
+    if (const auto d = json_difference(json::parse(stored_key), json::parse(job.sample_key))) {
       detail += ": its " + d->pointers.front() + " is " + (d->have.empty() ? "unset" : d->have) +
                 ", this spec's " + (d->want.empty() ? "unset" : d->want) + " (" +
                 std::to_string(d->pointers.size()) + " settings differ)";

@@ -7,7 +7,10 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <fstream>
 #include <random>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 #include <system_error>
 
@@ -111,6 +114,14 @@ void TempFile::publish() {
   std::filesystem::path dir = target_.parent_path();
   if (dir.empty()) dir = ".";
   fsync_path(dir, true);
+}
+
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (!in) throw std::runtime_error("cannot read " + path.string());
+  return ss.str();
 }
 
 void write_file_atomically(const std::filesystem::path& path, std::string_view bytes) {

@@ -4,6 +4,7 @@
 // This file owns the POSIX side of that pattern; AtomicFile in h5.hpp builds HDF5 files on it.
 #pragma once
 #include <filesystem>
+#include <string>
 #include <string_view>
 
 namespace boxdem::io {
@@ -41,6 +42,10 @@ class TempFile {
 // Writes `bytes` to `path` through a TempFile: the old content, if any, stays until the new one is
 // complete. For small non-HDF5 files (XDMF sidecars, JSON summaries). Throws std::system_error.
 void write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
+
+// The whole content of `path`, as written by write_file_atomically (checkpoints). Throws
+// std::runtime_error naming the path when it cannot be read.
+std::string read_file(const std::filesystem::path& path);
 
 // fsync of a file or directory by path. Throws std::system_error naming the path.
 void fsync_path(const std::filesystem::path& path, bool directory);

@@ -16,6 +16,7 @@
 #include <unordered_set>
 
 #include "solver/core/error.hpp"
+#include "solver/core/json_difference.hpp"
 #include "solver/core/version.hpp"
 #include "solver/geometry/shapes.hpp"
 #include "solver/geometry/stl.hpp"
@@ -418,24 +419,6 @@ std::string prepare_fingerprint(const ParticleFactory& factory, const BallastSet
       .dump();
 }
 
-// The JSON pointer of the first value that differs between two JSON documents of one layout
-// ("" when they differ at the root: another type or size).
-std::string first_difference(const nlohmann::json& a, const nlohmann::json& b,
-                             const std::string& at) {
-  if (a.is_object() && b.is_object()) {
-    for (const auto& [key, value] : a.items()) {
-      if (!b.contains(key)) return at;
-      if (value != b.at(key)) return first_difference(value, b.at(key), at + "/" + key);
-    }
-    return at;
-  }
-  if (a.is_array() && b.is_array() && a.size() == b.size()) {
-    for (std::size_t i = 0; i < a.size(); ++i)
-      if (a[i] != b[i]) return first_difference(a[i], b[i], at + "/" + std::to_string(i));
-  }
-  return at;
-}
-
 struct PrepareState {
   std::string fingerprint;
   double time_s = 0.0;         // the World's time at the checkpoint
@@ -455,7 +438,6 @@ std::string save_prepare_state(const PrepareState& s) {
   w.put_string(to_json(s.stats).dump());
   const PhaseCursor& c = s.cursor;
   w.put<std::int32_t>(c.phase);
-  w.put<std::uint8_t>(c.started ? 1 : 0);
   w.put(c.t0);
   w.put(c.s0);
   w.put(c.limits0);
@@ -481,7 +463,7 @@ PrepareState load_prepare_state(const std::string& bytes) {
   s.stats = statistics_from_json(nlohmann::json::parse(r.get_string()));
   PhaseCursor& c = s.cursor;
   c.phase = r.get<std::int32_t>();
-  c.started = r.get<std::uint8_t>() != 0;
+  c.started = true;  // a checkpoint is written only once its phase has begun
   c.t0 = r.get<double>();
   c.s0 = r.get<std::uint64_t>();
   c.limits0 = r.get<StepLimitCounts>();
@@ -591,8 +573,6 @@ PrepareCheckpointInfo describe_prepare_checkpoint(const std::string& bytes) {
   info.phase_time_s = s.time_s - s.cursor.t0;
   info.finished_phases = s.stats.phases.size();
   info.sustained_checks = s.cursor.sustained;
-  info.segments = s.stats.segments;
-  info.wall_time_s = s.wall_before_s;
   return info;
 }
 
@@ -741,19 +721,15 @@ PreparedBed prepare_bed(ParticleFactory& factory, const BallastSettings& ballast
       const auto then = nlohmann::json::parse(resumed->fingerprint);
       const auto now = nlohmann::json::parse(fingerprint);
       // The settings first: a seed or setting that differs also changes the World's hash.
-      std::string where;
       for (const char* key : {"settings", "particle_settings", "model", "particles_created",
                               "bodies_created", "created_world_hash"}) {
-        if (then.value(key, nlohmann::json()) != now.value(key, nlohmann::json())) {
-          where = then.contains(key) ? first_difference(then[key], now[key], std::string("/") + key)
-                                     : "";
-          break;
-        }
+        const auto d = json_difference(then.value(key, nlohmann::json()), now.at(key));
+        if (!d) continue;
+        refuse("the preparation checkpoint was written for other settings or particles (/" +
+               std::string(key) + d->pointers.front() + ": " + d->have + " there, " + d->want +
+               " now); remove it to prepare afresh");
+        break;
       }
-      refuse("the preparation checkpoint was written for other settings or particles (" + where +
-             ": " + then.at(nlohmann::json::json_pointer(where)).dump() + " there, " +
-             now.at(nlohmann::json::json_pointer(where)).dump() +
-             " now); remove it to prepare afresh");
     }
   }
   st.segments = 1;

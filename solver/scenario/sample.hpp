@@ -270,8 +270,6 @@ struct PrepareCheckpointInfo {
   double phase_time_s = 0.0;  // simulated time into that phase
   std::size_t finished_phases = 0;
   int sustained_checks = 0;  // consecutive checks so far that met the phase's criterion
-  int segments = 0;          // segments of the preparation before this checkpoint's resume
-  double wall_time_s = 0.0;  // wall time spent up to it, all segments
 };
 PrepareCheckpointInfo describe_prepare_checkpoint(const std::string& bytes);
 

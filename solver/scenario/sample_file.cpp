@@ -1,8 +1,6 @@
 // Sample files: write and load prepared beds.
 #include "solver/scenario/sample_file.hpp"
 
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "solver/core/version.hpp"
@@ -337,11 +335,7 @@ bool keep_prepare_checkpoints(PrepareControl& control, const std::filesystem::pa
     io::write_file_atomically(path, bytes);
   };
   if (!resume || !std::filesystem::exists(path)) return false;
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (!in && !in.eof()) throw std::runtime_error("cannot read the checkpoint " + path.string());
-  std::string bytes = ss.str();
+  std::string bytes = io::read_file(path);
   if (!is_prepare_checkpoint(bytes)) {
     throw std::runtime_error(path.string() +
                              " is not a preparation checkpoint (a box test's?); name another "

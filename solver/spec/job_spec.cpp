@@ -177,16 +177,6 @@ std::string spec_pointer(const std::string& settings_pointer) {
   return settings_pointer;
 }
 
-std::string value_at(const json& j, const std::string& pointer) {
-  try {
-    const json::json_pointer p(pointer);
-    if (j.contains(p)) return j.at(p).dump();
-  } catch (const json::exception&) {
-    // A pointer past an array's end ("/-") names no stored value.
-  }
-  return "";
-}
-
 void throw_first_difference(const json& have, const json& want, const std::string& prefix,
                             const std::string& name, const std::string& made_by) {
   const auto d = json_difference(have, want);
@@ -209,16 +199,6 @@ void throw_first_difference(const json& have, const json& want, const std::strin
 }
 
 }  // namespace
-
-std::optional<JsonDifference> json_difference(const json& have, const json& want) {
-  const json patch = json::diff(have, want);
-  if (patch.empty()) return std::nullopt;
-  JsonDifference d;
-  for (const auto& op : patch) d.pointers.push_back(op.at("path").get<std::string>());
-  d.have = value_at(have, d.pointers.front());
-  d.want = value_at(want, d.pointers.front());
-  return d;
-}
 
 scenario::PreparedBed prepare_spec_bed(const JobSpec& s, const scenario::PrepareControl& control) {
   if (s.breakage == "asperity")

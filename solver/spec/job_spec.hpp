@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "solver/core/json_difference.hpp"
 #include "solver/scenario/asperity.hpp"
 #include "solver/scenario/box_geometry.hpp"
 #include "solver/scenario/sample.hpp"
@@ -85,16 +86,6 @@ nlohmann::json sample_key(const JobSpec& s);
 // The bed the spec asks for: the paper's rigid clumps, or with breakage "asperity" Lu & McDowell's
 // particles with bonded asperities (issue 7, scenario/asperity.hpp). Depends on sample_key only.
 scenario::PreparedBed prepare_spec_bed(const JobSpec& s, const scenario::PrepareControl& control);
-
-// Where `want` differs from `have`, in JSON Patch order: every differing pointer, and the first
-// one's two values as JSON text (empty where that side lacks it). Nothing when they are equal.
-// Shared by the sample checks of the solver and of the service's store.
-struct JsonDifference {
-  std::vector<std::string> pointers;
-  std::string have, want;
-};
-std::optional<JsonDifference> json_difference(const nlohmann::json& have,
-                                              const nlohmann::json& want);
 
 // A run on a prepared sample (`boxdem run --sample`, or the bed a resumed run finds beside its
 // results) must start from the bed its spec describes: otherwise its results file would record

@@ -65,6 +65,23 @@ class WorkerUnitTest : public ::testing::Test {
     j.sample_key = "k";
     return store.create_job(j, std::nullopt, [](const JobRecord& r) { return r.id; }).id;
   }
+  // Runs a job whose solver reports `p` once, and gives the progress the job then holds.
+  json progress_reaching_the_job(const RunProgress& p) {
+    const std::string id = submit();
+    json seen;
+    runner.script = {[&](const auto& out, const RunControl& c) {
+      c.on_progress(p);
+      boxdem::test::wait_until(
+          [&] {
+            seen = store.get_job(id)->progress;
+            return !seen.is_null();
+          },
+          5, 20);
+      return complete(out);
+    }};
+    Worker(config(), store, runner).run();
+    return seen;
+  }
 };
 
 TEST_F(WorkerUnitTest, SuccessPublishesTheResultAndDropsCheckpoints) {
@@ -124,27 +141,15 @@ TEST_F(WorkerUnitTest, InfrastructureErrorsAreRetriedWithResume) {
 }
 
 TEST_F(WorkerUnitTest, ProgressReachesTheJob) {
-  const std::string id = submit();
-  json seen;
-  runner.script = {[&](const auto& out, const RunControl& c) {
-    RunProgress p;
-    p.phase = "loading";
-    p.cycle = 2;
-    p.cycles_total = 3;
-    p.percent = 60;
-    p.dt_s = 3e-7;
-    p.broken_bonds = 4;
-    p.bond_utilisation = 0.25;
-    c.on_progress(p);
-    boxdem::test::wait_until(
-        [&] {
-          seen = store.get_job(id)->progress;
-          return !seen.is_null();
-        },
-        5, 20);
-    return complete(out);
-  }};
-  Worker(config(), store, runner).run();
+  RunProgress p;
+  p.phase = "loading";
+  p.cycle = 2;
+  p.cycles_total = 3;
+  p.percent = 60;
+  p.dt_s = 3e-7;
+  p.broken_bonds = 4;
+  p.bond_utilisation = 0.25;
+  const json seen = progress_reaching_the_job(p);
   EXPECT_EQ(seen["phase"], "loading");
   EXPECT_EQ(seen["cycle"], 2);
   EXPECT_TRUE(seen["eta_s"].is_null());  // unknown ETA is null, not -1
@@ -156,24 +161,12 @@ TEST_F(WorkerUnitTest, ProgressReachesTheJob) {
 }
 
 TEST_F(WorkerUnitTest, APreparationsStageAndMeasuresReachTheJob) {
-  const std::string id = submit();
-  json seen;
-  runner.script = {[&](const auto& out, const RunControl& c) {
-    RunProgress p;
-    p.phase = "preparing";
-    p.stage = "compact";
-    p.mean_force_ratio = 2.5e-2;
-    p.mean_speed_m_per_s = 4e-3;
-    c.on_progress(p);
-    boxdem::test::wait_until(
-        [&] {
-          seen = store.get_job(id)->progress;
-          return !seen.is_null();
-        },
-        5, 20);
-    return complete(out);
-  }};
-  Worker(config(), store, runner).run();
+  RunProgress p;
+  p.phase = "preparing";
+  p.stage = "compact";
+  p.mean_force_ratio = 2.5e-2;
+  p.mean_speed_m_per_s = 4e-3;
+  const json seen = progress_reaching_the_job(p);
   EXPECT_EQ(seen["phase"], "preparing");
   EXPECT_EQ(seen["stage"], "compact");
   EXPECT_EQ(seen["mean_force_ratio"], 2.5e-2);
