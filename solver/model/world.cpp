@@ -1,10 +1,13 @@
 #include "solver/model/world.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include "solver/core/partition.hpp"
 #include "solver/dynamics/rotation.hpp"
 #include "solver/dynamics/stability.hpp"
 #include "solver/laws/bond_batch.hpp"
@@ -20,6 +23,25 @@ constexpr std::int64_t kParallelMin = 2048;
 // Bodies per block of the integration pass: small enough that a few thousand clumps still split
 // evenly over the threads, fixed so that the per-block energy sums do not depend on them.
 constexpr std::size_t kBodyBlock = 256;
+// Pairs per block of the contact loop's split over the threads (see solver/core/partition.hpp).
+constexpr std::size_t kPairBlock = 512;
+// Relative costs for those splits, in units of a listed pair or contact entry that touches
+// nothing. A touching pair runs the contact law and writes eight arrays; a touching entry's
+// gather reads the pair's force and point from wherever the pair sits. The weights were tuned
+// on the 20k-sphere benchmark on 2 threads (touching pair 9, 20, 40, 60, 80 against touching
+// entry 8, 20, 30, 40): 40 and 20 ran it fastest, 1.1x the 9 and 8 first guessed from the
+// 1-thread profile, by evening out the threads' time in both loops.
+constexpr std::uint64_t kTouchingPairCost = 40;
+constexpr std::uint64_t kTouchingEntryCost = 20;
+constexpr std::uint64_t kBodyCost = 8;
+constexpr std::uint64_t kPebbleCost = 2;
+
+// This thread's share of [0, nblocks) blocks by their running costs; all of it outside a
+// parallel region.
+IndexRange thread_part(const std::vector<std::uint64_t>& prefix, std::size_t nblocks) {
+  return balanced_part(prefix, nblocks, static_cast<std::size_t>(omp_get_thread_num()),
+                       static_cast<std::size_t>(omp_get_num_threads()));
+}
 
 inline double sign(double v) {
   return (v > 0.0) - (v < 0.0);
@@ -292,6 +314,7 @@ void World::rebuild_bond_index() {
   bonds_.peak_utilisation.resize(n, 0.0);
   bond_index_dirty_ = false;
   bond_batches_dirty_ = true;
+  body_cost_dirty_ = true;
 }
 
 bool World::batchable_bond(std::size_t i) const {
@@ -794,32 +817,73 @@ void World::update_pebble_positions() {
   }
 }
 
+IndexRange World::thread_body_blocks() const {
+  return thread_part(body_block_cost_, (bodies_.size() + kBodyBlock - 1) / kBodyBlock);
+}
+
+void World::update_body_fixed_costs() {
+  const std::size_t nb = bodies_.size(), np = pebbles_.size();
+  const std::size_t nblocks = (nb + kBodyBlock - 1) / kBodyBlock;
+  // A list not built yet (or built before pebbles were added) counts as empty.
+  const auto entries = [np](const std::vector<std::uint32_t>& begin, std::size_t p) {
+    return begin.size() == np + 1 ? std::uint64_t{begin[p + 1] - begin[p]} : std::uint64_t{0};
+  };
+  body_block_fixed_.resize(nblocks);
+  body_block_touching_.assign(nblocks, 0);
+  for (std::size_t blk = 0; blk < nblocks; ++blk) {
+    std::uint64_t cost = 0;
+    for (std::size_t b = blk * kBodyBlock; b < std::min(nb, (blk + 1) * kBodyBlock); ++b) {
+      cost += kBodyCost;
+      for (auto p = bodies_.pebble_begin[b]; p < bodies_.pebble_begin[b + 1]; ++p) {
+        cost += kPebbleCost + entries(pebble_entry_begin_, p) + entries(pebble_wall_begin_, p) +
+                entries(bond_entry_begin_, p);
+      }
+    }
+    body_block_fixed_[blk] = cost;
+  }
+  body_cost_dirty_ = false;
+}
+
+void World::update_costs() {
+  const std::size_t nblocks_body = (bodies_.size() + kBodyBlock - 1) / kBodyBlock;
+  if (body_cost_dirty_ || body_block_fixed_.size() != nblocks_body) update_body_fixed_costs();
+  cost_prefix(body_block_cost_, nblocks_body, [&](std::size_t blk) {
+    return body_block_fixed_[blk] + kTouchingEntryCost * body_block_touching_[blk];
+  });
+  const std::size_t n = pairs_.size(), nblocks = (n + kPairBlock - 1) / kPairBlock;
+  if (pair_block_touching_.size() != nblocks) pair_block_touching_.assign(nblocks, 0);
+  cost_prefix(pair_block_cost_, nblocks, [&](std::size_t blk) {
+    return std::uint64_t{std::min(n, (blk + 1) * kPairBlock) - blk * kPairBlock} +
+           kTouchingPairCost * pair_block_touching_[blk];
+  });
+}
+
 bool World::refresh_positions_and_check() {
-  const auto nb = static_cast<std::int64_t>(bodies_.size());
   const bool have_ref = !need_rebuild_ && pebble_ref_x_.size() == pebbles_.size() &&
                         wall_ref_x_.size() == walls_.size();
   // One pass over the bodies places their pebbles and measures how far each moved since the
   // last rebuild, instead of a second parallel loop (and its barrier) for the displacement check.
   double max2 = 0.0;
-  // Dynamic chunks: bodies range from 41-pebble clumps to single pad spheres, and the ballast
-  // comes first, so equal halves of the body list are far from equal work (in a pad-bearing box
-  // test the fused gather took twice as long on the first thread as on the second). Each body's
-  // result is its own, so the schedule does not change a bit.
-#pragma omp parallel for schedule(dynamic, 128) \
-    reduction(max                               \
-              : max2) if (static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
-  for (std::int64_t bi = 0; bi < nb; ++bi) {
-    const auto b = static_cast<std::size_t>(bi);
-    const auto p0 = bodies_.pebble_begin[b], p1 = bodies_.pebble_begin[b + 1];
-    if (p1 - p0 == 1 && pebbles_.offset[p0].isZero(0.0)) {
-      pebbles_.x[p0] = bodies_.x[b];
-    } else {
-      const Mat3 R = bodies_.q[b].toRotationMatrix();
-      for (auto p = p0; p < p1; ++p) pebbles_.x[p] = bodies_.x[b] + R * pebbles_.offset[p];
-    }
-    if (have_ref) {
-      for (auto p = p0; p < p1; ++p) {
-        max2 = std::max(max2, (pebbles_.x[p] - pebble_ref_x_[p]).squaredNorm());
+  // Bodies range from 41-pebble clumps to single pad spheres, and the ballast comes first, so
+  // equal halves of the body list are far from equal work: the threads split it by cost.
+#pragma omp parallel reduction(max                                                       \
+                               : max2) if (static_cast <std::int64_t>(pebbles_.size()) > \
+                                           kParallelMin)
+  {
+    const IndexRange mine = thread_body_blocks();
+    const std::size_t b_end = std::min(bodies_.size(), mine.end * kBodyBlock);
+    for (std::size_t b = mine.begin * kBodyBlock; b < b_end; ++b) {
+      const auto p0 = bodies_.pebble_begin[b], p1 = bodies_.pebble_begin[b + 1];
+      if (p1 - p0 == 1 && pebbles_.offset[p0].isZero(0.0)) {
+        pebbles_.x[p0] = bodies_.x[b];
+      } else {
+        const Mat3 R = bodies_.q[b].toRotationMatrix();
+        for (auto p = p0; p < p1; ++p) pebbles_.x[p] = bodies_.x[b] + R * pebbles_.offset[p];
+      }
+      if (have_ref) {
+        for (auto p = p0; p < p1; ++p) {
+          max2 = std::max(max2, (pebbles_.x[p] - pebble_ref_x_[p]).squaredNorm());
+        }
       }
     }
   }
@@ -938,6 +1002,11 @@ void World::rebuild_neighbours() {
     ++pebble_wall_begin_[wall_pairs_.pebble[k] + 1];
   for (std::size_t p = 0; p < np; ++p) pebble_wall_begin_[p + 1] += pebble_wall_begin_[p];
 
+  pair_block_touching_.assign((pairs_.size() + kPairBlock - 1) / kPairBlock, 0);
+  for (std::size_t k = 0; k < pairs_.size(); ++k)
+    pair_block_touching_[k / kPairBlock] += pairs_.active[k];
+  body_cost_dirty_ = true;
+
   pebble_ref_x_ = pebbles_.x;
   wall_ref_x_.resize(nw);
   for (std::size_t w = 0; w < nw; ++w) wall_ref_x_[w] = walls_[w].position;
@@ -945,7 +1014,7 @@ void World::rebuild_neighbours() {
 }
 
 void World::compute_pebble_contacts() {
-  const auto n = static_cast<std::int64_t>(pairs_.size());
+  const std::size_t n = pairs_.size();
   const double dt = dt_;
   const auto& px = pebbles_.x;
   const auto& pr = pebbles_.radius;
@@ -955,58 +1024,63 @@ void World::compute_pebble_contacts() {
   const auto& bv = bodies_.v;
   const auto& bw = bodies_.omega;
   // The wall loop that follows does not read what this one writes: no barrier between them.
-  // Dynamic chunks: a touching pair costs several times a listed one that does not, and the
-  // touching ones bunch in the pair list (it is sorted by pebble, and pebbles come in creation
-  // order: the bottom layers of a stack first), so halves of the list were far from equal work
-  // (in the 20k-sphere benchmark one thread did 85 % of this loop). Each pair writes only its
-  // own slots, so the schedule changes no number.
-#pragma omp for schedule(dynamic, 1024) nowait
-  for (std::int64_t kk = 0; kk < n; ++kk) {
-    const auto k = static_cast<std::size_t>(kk);
-    const std::uint32_t i = pairs_.a[k], j = pairs_.b[k];
-    const Vec3 d = px[j] - px[i];
-    const double rsum = pr[i] + pr[j];
-    const double dist2 = d.squaredNorm();
-    // The pair's law only once it touches: most listed pairs do not, and the two materials and
-    // the table entry were three more scattered loads for each of them.
-    // Written as "not apart" so that a NaN distance still reaches the law, as it always did.
-    const PairModel* model = !(dist2 >= rsum * rsum) ? &table_.get(pm[i], pm[j]) : nullptr;
-    if (model == nullptr || model->model == ContactModel::kNone) {
-      // Most candidate pairs touch nothing and stay that way: a pair already inactive holds
-      // zeros (see PairStore::active), and writing them again would dirty five cache lines.
-      if (pairs_.active[k]) {
-        pairs_.active[k] = 0;
-        pairs_.shear[k].setZero();
-        pairs_.fn[k] = 0.0;
-        pairs_.stiffness[k] = 0.0;
-        pairs_.slip[k] = 0.0;
+  // A touching pair costs several times a listed one that does not, and the touching ones bunch
+  // in the pair list (it is sorted by pebble, and pebbles come in creation order: the bottom
+  // layers of a stack first), so halves of the list are far from equal work (in the 20k-sphere
+  // benchmark one thread did 85 % of this loop). The threads split it by the touching pairs of
+  // the last step, and each block counts its own for the next.
+  const IndexRange mine = thread_part(pair_block_cost_, (n + kPairBlock - 1) / kPairBlock);
+  for (std::size_t blk = mine.begin; blk < mine.end; ++blk) {
+    std::uint32_t touching = 0;
+    for (std::size_t k = blk * kPairBlock; k < std::min(n, (blk + 1) * kPairBlock); ++k) {
+      const std::uint32_t i = pairs_.a[k], j = pairs_.b[k];
+      const Vec3 d = px[j] - px[i];
+      const double rsum = pr[i] + pr[j];
+      const double dist2 = d.squaredNorm();
+      // The pair's law only once it touches: most listed pairs do not, and the two materials and
+      // the table entry were three more scattered loads for each of them.
+      // Written as "not apart" so that a NaN distance still reaches the law, as it always did.
+      const PairModel* model = !(dist2 >= rsum * rsum) ? &table_.get(pm[i], pm[j]) : nullptr;
+      if (model == nullptr || model->model == ContactModel::kNone) {
+        // Most candidate pairs touch nothing and stay that way: a pair already inactive holds
+        // zeros (see PairStore::active), and writing them again would dirty five cache lines.
+        if (pairs_.active[k]) {
+          pairs_.active[k] = 0;
+          pairs_.shear[k].setZero();
+          pairs_.fn[k] = 0.0;
+          pairs_.stiffness[k] = 0.0;
+          pairs_.slip[k] = 0.0;
+        }
+        continue;
       }
-      continue;
+      const double dist = std::sqrt(dist2);
+      const Vec3 nrm = d / dist;
+      const double overlap = rsum - dist;
+      const Vec3 c = px[i] + nrm * (pr[i] - 0.5 * overlap);
+      const std::uint32_t bi = pbody[i], bj = pbody[j];
+      const Vec3 vi = bv[bi] + bw[bi].cross(c - bx[bi]);
+      const Vec3 vj = bv[bj] + bw[bj].cross(c - bx[bj]);
+      const Vec3 vrel = vj - vi;
+      const Vec3 du = (vrel - nrm * nrm.dot(vrel)) * dt;
+      laws::ContactUpdate u;
+      if (model->model == ContactModel::kHertz) {
+        const double r_eff = pr[i] * pr[j] / rsum;
+        u = laws::hertz_mindlin(model->hertz, overlap, r_eff, nrm, du, pairs_.shear[k],
+                                pairs_.fn[k]);
+      } else {
+        u = laws::linear_contact(model->linear, overlap, nrm, du, pairs_.shear[k]);
+      }
+      pairs_.active[k] = 1;
+      pairs_.shear[k] = u.shear_force;
+      pairs_.fn[k] = u.normal_force;
+      pairs_.force[k] = u.shear_force - u.normal_force * nrm;
+      pairs_.point[k] = c;
+      pairs_.stiffness[k] = u.normal_stiffness + u.shear_stiffness;
+      pairs_.overlap[k] = overlap;
+      pairs_.slip[k] = u.slip_energy;
+      ++touching;
     }
-    const double dist = std::sqrt(dist2);
-    const Vec3 nrm = d / dist;
-    const double overlap = rsum - dist;
-    const Vec3 c = px[i] + nrm * (pr[i] - 0.5 * overlap);
-    const std::uint32_t bi = pbody[i], bj = pbody[j];
-    const Vec3 vi = bv[bi] + bw[bi].cross(c - bx[bi]);
-    const Vec3 vj = bv[bj] + bw[bj].cross(c - bx[bj]);
-    const Vec3 vrel = vj - vi;
-    const Vec3 du = (vrel - nrm * nrm.dot(vrel)) * dt;
-    laws::ContactUpdate u;
-    if (model->model == ContactModel::kHertz) {
-      const double r_eff = pr[i] * pr[j] / rsum;
-      u = laws::hertz_mindlin(model->hertz, overlap, r_eff, nrm, du, pairs_.shear[k], pairs_.fn[k]);
-    } else {
-      u = laws::linear_contact(model->linear, overlap, nrm, du, pairs_.shear[k]);
-    }
-    pairs_.active[k] = 1;
-    pairs_.shear[k] = u.shear_force;
-    pairs_.fn[k] = u.normal_force;
-    pairs_.force[k] = u.shear_force - u.normal_force * nrm;
-    pairs_.point[k] = c;
-    pairs_.stiffness[k] = u.normal_stiffness + u.shear_stiffness;
-    pairs_.overlap[k] = overlap;
-    pairs_.slip[k] = u.slip_energy;
+    pair_block_touching_[blk] = touching;
   }
 }
 
@@ -1074,10 +1148,11 @@ double isotropic_stiffness(const PairModel& m, double k_total, double fn, double
 }  // namespace
 
 template <bool kStiffness>
-void World::gather_body(std::size_t b) {
+std::uint32_t World::gather_body(std::size_t b) {
   // Contacts of each pebble in CSR order, then pebbles in body order: a fixed summation order,
   // whichever thread does it. The stiffnesses are only needed when dt is re-estimated.
   Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+  std::uint32_t touching = 0;
   double k_sum = 0.0, k_bond_rot = 0.0;
   Mat3 k_rot = Mat3::Zero();
   const Vec3 xb = bodies_.x[b];
@@ -1088,6 +1163,7 @@ void World::gather_body(std::size_t b) {
       const std::uint32_t entry = pebble_entries_[e];
       const std::uint32_t k = entry >> 1;
       if (!pairs_.active[k]) continue;
+      ++touching;
       const Vec3 fk = (entry & 1u) ? Vec3(-pairs_.force[k]) : pairs_.force[k];
       fp += fk;
       tp += (pairs_.point[k] - xp).cross(fk);
@@ -1101,6 +1177,7 @@ void World::gather_body(std::size_t b) {
     }
     for (auto k = pebble_wall_begin_[p]; k < pebble_wall_begin_[p + 1]; ++k) {
       if (!wall_pairs_.active[k]) continue;
+      ++touching;
       fp += wall_pairs_.force[k];
       tp += (wall_pairs_.point[k] - xp).cross(wall_pairs_.force[k]);
       if constexpr (kStiffness) {
@@ -1140,16 +1217,24 @@ void World::gather_body(std::size_t b) {
                                                                                 bodies_.inertia[b])
                                               : 0.0;
   }
+  return touching;
 }
 
 void World::gather_forces() {
-  const auto nb = static_cast<std::int64_t>(bodies_.size());
   body_stiffness_.resize(bodies_.size());
   body_rot_omega2_.resize(bodies_.size());
-  // Dynamic chunks: see refresh_positions_and_check.
-#pragma omp parallel for schedule( \
-    dynamic, 128) if (static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
-  for (std::int64_t bb = 0; bb < nb; ++bb) gather_body<true>(static_cast<std::size_t>(bb));
+  // Split by cost: see refresh_positions_and_check.
+#pragma omp parallel if (static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
+  {
+    const IndexRange mine = thread_body_blocks();
+    for (std::size_t blk = mine.begin; blk < mine.end; ++blk) {
+      std::uint32_t touching = 0;
+      for (std::size_t b = blk * kBodyBlock; b < std::min(bodies_.size(), (blk + 1) * kBodyBlock);
+           ++b)
+        touching += gather_body<true>(b);
+      body_block_touching_[blk] = touching;
+    }
+  }
 }
 
 void World::sum_wall_forces() {
@@ -1211,86 +1296,92 @@ void World::integrate(bool gather) {
   std::vector<double> blk_damp(track ? nblocks : 0, 0.0), blk_kin(track ? nblocks : 0, 0.0),
       blk_pot(track ? nblocks : 0, 0.0);
   double vmax2 = 0.0;
-  // Dynamic over blocks for the reason given in refresh_positions_and_check; the energy sums are
-  // per block and added in block order, so they do not depend on the schedule either.
-#pragma omp parallel for schedule(dynamic, 1) reduction( \
-    max                                                  \
+  // Split by cost for the reason given in refresh_positions_and_check; the energy sums are per
+  // block and added in block order, so they do not depend on the split either.
+#pragma omp parallel reduction( \
+    max                         \
     : vmax2) if (nblocks > 1 && static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
-  for (std::int64_t blk = 0; blk < static_cast<std::int64_t>(nblocks); ++blk) {
-    double e_damp = 0.0, e_kin = 0.0, e_pot = 0.0;
-    const std::int64_t end =
-        std::min<std::int64_t>(nb, (blk + 1) * static_cast<std::int64_t>(kBodyBlock));
-    for (std::int64_t bb = blk * static_cast<std::int64_t>(kBodyBlock); bb < end; ++bb) {
-      const auto b = static_cast<std::size_t>(bb);
-      if (gather) gather_body<false>(b);
-      const std::uint8_t flags = bodies_.flags[b];
-      const double m = bodies_.mass[b];
-      // Translation: central differences with local non-viscous damping per component.
-      Vec3 f = bodies_.force[b];
-      if (!(flags & kNoGravity)) f += bodies_.gravity_mass[b] * g;
-      const Vec3 v_old = bodies_.v[b];
-      Vec3 fd = Vec3::Zero();
-      if (alpha > 0.0) {
-        for (int c = 0; c < 3; ++c) fd[c] = -alpha * std::abs(f[c]) * sign(v_old[c]);
-      }
-      Vec3 v_new = v_old + (f + fd) * (dt / m);
-      for (int c = 0; c < 3; ++c) {
-        if (flags & (kFixX << c)) v_new[c] = v_old[c];
-      }
-      if (track) {
-        const Vec3 v_mid = 0.5 * (v_old + v_new);
-        e_damp -= fd.dot(v_mid) * dt;
-        e_kin += 0.5 * m * v_mid.squaredNorm();
-        if (!(flags & kNoGravity)) e_pot -= bodies_.gravity_mass[b] * g.dot(bodies_.x[b]);
-      }
-      bodies_.v[b] = v_new;
-      bodies_.x[b] += v_new * dt;
-      vmax2 = std::max(vmax2, v_new.squaredNorm());
+  {
+    const IndexRange mine = thread_body_blocks();
+    for (auto blk = static_cast<std::int64_t>(mine.begin);
+         blk < static_cast<std::int64_t>(mine.end); ++blk) {
+      double e_damp = 0.0, e_kin = 0.0, e_pot = 0.0;
+      std::uint32_t touching = 0;
+      const std::int64_t end =
+          std::min<std::int64_t>(nb, (blk + 1) * static_cast<std::int64_t>(kBodyBlock));
+      for (std::int64_t bb = blk * static_cast<std::int64_t>(kBodyBlock); bb < end; ++bb) {
+        const auto b = static_cast<std::size_t>(bb);
+        if (gather) touching += gather_body<false>(b);
+        const std::uint8_t flags = bodies_.flags[b];
+        const double m = bodies_.mass[b];
+        // Translation: central differences with local non-viscous damping per component.
+        Vec3 f = bodies_.force[b];
+        if (!(flags & kNoGravity)) f += bodies_.gravity_mass[b] * g;
+        const Vec3 v_old = bodies_.v[b];
+        Vec3 fd = Vec3::Zero();
+        if (alpha > 0.0) {
+          for (int c = 0; c < 3; ++c) fd[c] = -alpha * std::abs(f[c]) * sign(v_old[c]);
+        }
+        Vec3 v_new = v_old + (f + fd) * (dt / m);
+        for (int c = 0; c < 3; ++c) {
+          if (flags & (kFixX << c)) v_new[c] = v_old[c];
+        }
+        if (track) {
+          const Vec3 v_mid = 0.5 * (v_old + v_new);
+          e_damp -= fd.dot(v_mid) * dt;
+          e_kin += 0.5 * m * v_mid.squaredNorm();
+          if (!(flags & kNoGravity)) e_pot -= bodies_.gravity_mass[b] * g.dot(bodies_.x[b]);
+        }
+        bodies_.v[b] = v_new;
+        bodies_.x[b] += v_new * dt;
+        vmax2 = std::max(vmax2, v_new.squaredNorm());
 
-      // Rotation about the principal axes: angular momentum kicked by the torque, orientation
-      // drifted by a symplectic splitting of the free rigid-body motion.
-      if (flags & kFixRotation) {
-        bodies_.L[b].setZero();
-        bodies_.omega[b].setZero();
-        continue;
-      }
-      const Vec3 I = bodies_.inertia[b];
-      Vec3 t = bodies_.torque[b];
-      const Vec3 w_old = bodies_.omega[b];
-      const Vec3 L_old = bodies_.L[b];
-      Vec3 td = Vec3::Zero();
-      const bool isotropic = I.x() == I.y() && I.y() == I.z();
-      if (alpha > 0.0) {
+        // Rotation about the principal axes: angular momentum kicked by the torque, orientation
+        // drifted by a symplectic splitting of the free rigid-body motion.
+        if (flags & kFixRotation) {
+          bodies_.L[b].setZero();
+          bodies_.omega[b].setZero();
+          continue;
+        }
+        const Vec3 I = bodies_.inertia[b];
+        Vec3 t = bodies_.torque[b];
+        const Vec3 w_old = bodies_.omega[b];
+        const Vec3 L_old = bodies_.L[b];
+        Vec3 td = Vec3::Zero();
+        const bool isotropic = I.x() == I.y() && I.y() == I.z();
+        if (alpha > 0.0) {
+          if (isotropic) {
+            for (int c = 0; c < 3; ++c) td[c] = -alpha * std::abs(t[c]) * sign(w_old[c]);
+          } else {
+            const Mat3 R = bodies_.q[b].toRotationMatrix();
+            const Vec3 tb = R.transpose() * t, wb = R.transpose() * w_old;
+            Vec3 tdb;
+            for (int c = 0; c < 3; ++c) tdb[c] = -alpha * std::abs(tb[c]) * sign(wb[c]);
+            td = R * tdb;
+          }
+        }
+        const Vec3 L_new = L_old + (t + td) * dt;
+        bodies_.L[b] = L_new;
         if (isotropic) {
-          for (int c = 0; c < 3; ++c) td[c] = -alpha * std::abs(t[c]) * sign(w_old[c]);
+          const Vec3 w_new = L_new / I.x();
+          bodies_.q[b] = dynamics::rotate_world(bodies_.q[b], w_new * dt);
+          bodies_.omega[b] = w_new;
         } else {
-          const Mat3 R = bodies_.q[b].toRotationMatrix();
-          const Vec3 tb = R.transpose() * t, wb = R.transpose() * w_old;
-          Vec3 tdb;
-          for (int c = 0; c < 3; ++c) tdb[c] = -alpha * std::abs(tb[c]) * sign(wb[c]);
-          td = R * tdb;
+          bodies_.q[b] = dynamics::free_rotation_drift(bodies_.q[b], L_new, I, dt);
+          refresh_omega(static_cast<std::uint32_t>(b));
+        }
+        if (track) {
+          const Vec3 w_mid = 0.5 * (w_old + bodies_.omega[b]);
+          e_damp -= td.dot(w_mid) * dt;
+          e_kin += 0.25 * (L_old + L_new).dot(w_mid);
         }
       }
-      const Vec3 L_new = L_old + (t + td) * dt;
-      bodies_.L[b] = L_new;
-      if (isotropic) {
-        const Vec3 w_new = L_new / I.x();
-        bodies_.q[b] = dynamics::rotate_world(bodies_.q[b], w_new * dt);
-        bodies_.omega[b] = w_new;
-      } else {
-        bodies_.q[b] = dynamics::free_rotation_drift(bodies_.q[b], L_new, I, dt);
-        refresh_omega(static_cast<std::uint32_t>(b));
-      }
       if (track) {
-        const Vec3 w_mid = 0.5 * (w_old + bodies_.omega[b]);
-        e_damp -= td.dot(w_mid) * dt;
-        e_kin += 0.25 * (L_old + L_new).dot(w_mid);
+        blk_damp[blk] = e_damp;
+        blk_kin[blk] = e_kin;
+        blk_pot[blk] = e_pot;
       }
-    }
-    if (track) {
-      blk_damp[blk] = e_damp;
-      blk_kin[blk] = e_kin;
-      blk_pot[blk] = e_pot;
+      if (gather) body_block_touching_[static_cast<std::size_t>(blk)] = touching;
     }
   }
   max_speed_ = std::sqrt(vmax2);
@@ -1311,7 +1402,8 @@ void World::step() {
   const bool stale = refresh_positions_and_check();
   if (bond_index_dirty_) rebuild_bond_index();
   if (stale || need_rebuild_) rebuild_neighbours();
-    // Pebble-pebble and pebble-wall contacts in one parallel region.
+  update_costs();
+  // Pebble-pebble and pebble-wall contacts in one parallel region.
 #pragma omp parallel if (static_cast <std::int64_t>(pairs_.size() + wall_pairs_.size()) > \
                          kParallelMin)
   {

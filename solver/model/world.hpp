@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "solver/contact/broad_phase.hpp"
+#include "solver/core/partition.hpp"
 #include "solver/core/types.hpp"
 #include "solver/laws/bond_batch.hpp"
 #include "solver/laws/contact_bond.hpp"
@@ -347,7 +348,7 @@ class World {
   void rebuild_bond_index();
   void collect_wall_bonds();  // derived, not checkpointed: also called on loading
   template <bool kStiffness>
-  void gather_body(std::size_t b);
+  std::uint32_t gather_body(std::size_t b);  // returns the touching contacts it summed
   double max_wall_speed() const;
   void gather_forces();
   void sum_wall_forces();
@@ -448,6 +449,20 @@ class World {
   std::vector<double> pebble_rot_extra_;  // rotational stiffness of bonds (bending, twisting)
   std::vector<double> body_stiffness_;    // summed isotropic spring bound per body, last estimate
   std::vector<double> body_rot_omega2_;   // bound on the squared rotation frequency, last estimate
+
+  // Derived, not checkpointed: how the body and contact loops are split over the threads (see
+  // solver/core/partition.hpp). Per block of bodies, a fixed cost from its pebbles and listed
+  // contacts and bonds (refreshed when those lists are rebuilt) and the touching contacts its
+  // gather met at the last step; per block of pairs, those touching at the last step; and the
+  // running cost sums made from them each step. They decide only which thread computes what.
+  std::vector<std::uint64_t> body_block_fixed_, body_block_cost_;
+  std::vector<std::uint32_t> body_block_touching_;
+  std::vector<std::uint64_t> pair_block_cost_;
+  std::vector<std::uint32_t> pair_block_touching_;
+  bool body_cost_dirty_ = true;
+  void update_body_fixed_costs();
+  void update_costs();
+  IndexRange thread_body_blocks() const;  // this thread's blocks of kBodyBlock bodies
 
   contact::BroadPhase broad_phase_;
   std::vector<std::uint64_t> excluded_pairs_;  // pairs whose interaction a bond owns (sorted keys)
