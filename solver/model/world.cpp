@@ -622,7 +622,10 @@ void World::compute_bonds(bool with_stiffness) {
 
   // The pad's pairs go through the batched kernel, the rest (wall bonds, breakable bonds, all of
   // them when energies are booked) one at a time. Each bond writes only its own slots, so the
-  // split and the threads' chunks do not change any number.
+  // split and the threads' chunks do not change any number. Static halves: bonds cost the same
+  // each, and a chunk that changes owner each step moves its bonds' cache lines to the other
+  // core (see solver/core/partition.hpp); on the pad benchmark, 2 threads, static took 10-17 %
+  // less CPU time than chunks of 128 batches and 1024 bonds handed out first-come.
   if (bond_batches_dirty_) rebuild_bond_batches();
   const bool batched = settings_.batch_pad_bonds && !track;
   if (batched && !bond_lanes_live_) load_bond_lanes();
@@ -632,11 +635,11 @@ void World::compute_bonds(bool with_stiffness) {
       batched ? (batch_bonds_.size() + laws::kBondBatch - 1) / laws::kBondBatch : 0);
 #pragma omp parallel if (n > kParallelMin)
   {
-#pragma omp for schedule(dynamic, 128) nowait
+#pragma omp for schedule(static) nowait
     for (std::int64_t bi = 0; bi < n_batches; ++bi) {
       compute_bond_batch(static_cast<std::size_t>(bi), with_stiffness, one_bond);
     }
-#pragma omp for schedule(dynamic, 1024)
+#pragma omp for schedule(static)
     for (std::int64_t ii = 0; ii < n_single; ++ii) {
       one_bond(batched ? single_bonds_[static_cast<std::size_t>(ii)]
                        : static_cast<std::size_t>(ii));
@@ -835,8 +838,9 @@ void World::update_body_fixed_costs() {
     for (std::size_t b = blk * kBodyBlock; b < std::min(nb, (blk + 1) * kBodyBlock); ++b) {
       cost += kBodyCost;
       for (auto p = bodies_.pebble_begin[b]; p < bodies_.pebble_begin[b + 1]; ++p) {
+        // A bond is always summed, as a touching contact is.
         cost += kPebbleCost + entries(pebble_entry_begin_, p) + entries(pebble_wall_begin_, p) +
-                entries(bond_entry_begin_, p);
+                kTouchingEntryCost * entries(bond_entry_begin_, p);
       }
     }
     body_block_fixed_[blk] = cost;
