@@ -25,22 +25,24 @@ constexpr std::int64_t kParallelMin = 2048;
 constexpr std::size_t kBodyBlock = 256;
 // Pairs per block of the contact loop's split over the threads (see solver/core/partition.hpp).
 constexpr std::size_t kPairBlock = 512;
-// Relative costs for those splits, in units of a listed pair or contact entry that touches
-// nothing. A touching pair runs the contact law and writes eight arrays; a touching entry's
-// gather reads the pair's force and point from wherever the pair sits. The weights were tuned
-// on the 20k-sphere benchmark on 2 threads (touching pair 9, 20, 40, 60, 80 against touching
-// entry 8, 20, 30, 40): 40 and 20 ran it fastest, 1.1x the 9 and 8 first guessed from the
-// 1-thread profile, by evening out the threads' time in both loops.
-constexpr std::uint64_t kTouchingPairCost = 40;
-constexpr std::uint64_t kTouchingEntryCost = 20;
-constexpr std::uint64_t kBodyCost = 8;
-constexpr std::uint64_t kPebbleCost = 2;
+// Modelled costs for those splits, in units of a listed pair or contact entry that touches
+// nothing; AdaptiveSplit corrects them from the threads' times. A touching pair runs the contact
+// law and writes eight arrays; a touching entry's gather reads the pair's force and point from
+// wherever the pair sits. Tuned by hand on the 20k-sphere benchmark on 2 threads, before the
+// splits learnt (touching pair 9-80 against touching entry 8-40): 40 and 20 ran it fastest.
+constexpr double kTouchingPairCost = 40.0;
+constexpr double kTouchingEntryCost = 20.0;
+constexpr double kBodyCost = 8.0;
+constexpr double kPebbleCost = 2.0;
 
-// This thread's share of [0, nblocks) blocks by their running costs; all of it outside a
-// parallel region.
-IndexRange thread_part(const std::vector<std::uint64_t>& prefix, std::size_t nblocks) {
-  return balanced_part(prefix, nblocks, static_cast<std::size_t>(omp_get_thread_num()),
-                       static_cast<std::size_t>(omp_get_num_threads()));
+// Batched pad bonds per block of the bond loop's split: enough that timing a block costs
+// nothing beside it (a batch of eight bonds takes about 0.3 us).
+constexpr std::size_t kBondBlockBatches = 64;
+
+// This thread's blocks of a split (all of them outside a parallel region).
+IndexRange my_blocks(const AdaptiveSplit& split) {
+  return split.part(static_cast<std::size_t>(omp_get_thread_num()),
+                    static_cast<std::size_t>(omp_get_num_threads()));
 }
 
 inline double sign(double v) {
@@ -622,10 +624,10 @@ void World::compute_bonds(bool with_stiffness) {
 
   // The pad's pairs go through the batched kernel, the rest (wall bonds, breakable bonds, all of
   // them when energies are booked) one at a time. Each bond writes only its own slots, so the
-  // split and the threads' chunks do not change any number. Static halves: bonds cost the same
-  // each, and a chunk that changes owner each step moves its bonds' cache lines to the other
-  // core (see solver/core/partition.hpp); on the pad benchmark, 2 threads, static took 10-17 %
-  // less CPU time than chunks of 128 batches and 1024 bonds handed out first-come.
+  // split and the threads' chunks do not change any number. Contiguous parts, not first-come
+  // chunks, which move a bond's cache lines to the other core from step to step (see
+  // solver/core/partition.hpp): on the pad benchmark, 2 threads, static halves took 10-17 %
+  // less CPU time than chunks of 128 batches and 1024 bonds.
   if (bond_batches_dirty_) rebuild_bond_batches();
   const bool batched = settings_.batch_pad_bonds && !track;
   if (batched && !bond_lanes_live_) load_bond_lanes();
@@ -633,18 +635,30 @@ void World::compute_bonds(bool with_stiffness) {
   const auto n_single = static_cast<std::int64_t>(batched ? single_bonds_.size() : bonds_.size());
   const auto n_batches = static_cast<std::int64_t>(
       batched ? (batch_bonds_.size() + laws::kBondBatch - 1) / laws::kBondBatch : 0);
+  const auto n_bond_blocks =
+      (static_cast<std::size_t>(n_batches) + kBondBlockBatches - 1) / kBondBlockBatches;
+  bond_split_.begin(n_bond_blocks, [&](std::size_t blk) {
+    return static_cast<double>(
+        std::min(static_cast<std::size_t>(n_batches), (blk + 1) * kBondBlockBatches) -
+        blk * kBondBlockBatches);
+  });
 #pragma omp parallel if (n > kParallelMin)
   {
-#pragma omp for schedule(static) nowait
-    for (std::int64_t bi = 0; bi < n_batches; ++bi) {
-      compute_bond_batch(static_cast<std::size_t>(bi), with_stiffness, one_bond);
+    const IndexRange mine = my_blocks(bond_split_);
+    for (std::size_t blk = mine.begin; blk < mine.end; ++blk) {
+      const double start = omp_get_wtime();
+      for (std::size_t bi = blk * kBondBlockBatches;
+           bi < std::min(static_cast<std::size_t>(n_batches), (blk + 1) * kBondBlockBatches); ++bi)
+        compute_bond_batch(bi, with_stiffness, one_bond);
+      bond_split_.record(blk, omp_get_wtime() - start);
     }
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
     for (std::int64_t ii = 0; ii < n_single; ++ii) {
       one_bond(batched ? single_bonds_[static_cast<std::size_t>(ii)]
                        : static_cast<std::size_t>(ii));
     }
   }
+  bond_split_.learn();
 
   // Failures in bond order, so the event list is the same on any thread count.
   bool contact_bond_broke = false;
@@ -820,44 +834,46 @@ void World::update_pebble_positions() {
   }
 }
 
-IndexRange World::thread_body_blocks() const {
-  return thread_part(body_block_cost_, (bodies_.size() + kBodyBlock - 1) / kBodyBlock);
-}
-
 void World::update_body_fixed_costs() {
   const std::size_t nb = bodies_.size(), np = pebbles_.size();
   const std::size_t nblocks = (nb + kBodyBlock - 1) / kBodyBlock;
   // A list not built yet (or built before pebbles were added) counts as empty.
   const auto entries = [np](const std::vector<std::uint32_t>& begin, std::size_t p) {
-    return begin.size() == np + 1 ? std::uint64_t{begin[p + 1] - begin[p]} : std::uint64_t{0};
+    return begin.size() == np + 1 ? static_cast<double>(begin[p + 1] - begin[p]) : 0.0;
   };
-  body_block_fixed_.resize(nblocks);
+  body_block_fixed_.assign(nblocks, 0.0);
+  body_block_place_.assign(nblocks, 0.0);
   body_block_touching_.assign(nblocks, 0);
   for (std::size_t blk = 0; blk < nblocks; ++blk) {
-    std::uint64_t cost = 0;
     for (std::size_t b = blk * kBodyBlock; b < std::min(nb, (blk + 1) * kBodyBlock); ++b) {
-      cost += kBodyCost;
-      for (auto p = bodies_.pebble_begin[b]; p < bodies_.pebble_begin[b + 1]; ++p) {
+      const auto p0 = bodies_.pebble_begin[b], p1 = bodies_.pebble_begin[b + 1];
+      body_block_fixed_[blk] += kBodyCost;
+      body_block_place_[blk] += 1.0 + kPebbleCost * static_cast<double>(p1 - p0);
+      for (auto p = p0; p < p1; ++p) {
         // A bond is always summed, as a touching contact is.
-        cost += kPebbleCost + entries(pebble_entry_begin_, p) + entries(pebble_wall_begin_, p) +
-                kTouchingEntryCost * entries(bond_entry_begin_, p);
+        body_block_fixed_[blk] += kPebbleCost + entries(pebble_entry_begin_, p) +
+                                  entries(pebble_wall_begin_, p) +
+                                  kTouchingEntryCost * entries(bond_entry_begin_, p);
       }
     }
-    body_block_fixed_[blk] = cost;
   }
   body_cost_dirty_ = false;
 }
 
-void World::update_costs() {
-  const std::size_t nblocks_body = (bodies_.size() + kBodyBlock - 1) / kBodyBlock;
-  if (body_cost_dirty_ || body_block_fixed_.size() != nblocks_body) update_body_fixed_costs();
-  cost_prefix(body_block_cost_, nblocks_body, [&](std::size_t blk) {
-    return body_block_fixed_[blk] + kTouchingEntryCost * body_block_touching_[blk];
+void World::begin_body_passes() {
+  const std::size_t nblocks = (bodies_.size() + kBodyBlock - 1) / kBodyBlock;
+  if (body_cost_dirty_ || body_block_fixed_.size() != nblocks) update_body_fixed_costs();
+  place_split_.begin(nblocks, [&](std::size_t b) { return body_block_place_[b]; });
+  body_split_.begin(nblocks, [&](std::size_t b) {
+    return body_block_fixed_[b] + kTouchingEntryCost * body_block_touching_[b];
   });
+}
+
+void World::begin_pair_pass() {
   const std::size_t n = pairs_.size(), nblocks = (n + kPairBlock - 1) / kPairBlock;
   if (pair_block_touching_.size() != nblocks) pair_block_touching_.assign(nblocks, 0);
-  cost_prefix(pair_block_cost_, nblocks, [&](std::size_t blk) {
-    return std::uint64_t{std::min(n, (blk + 1) * kPairBlock) - blk * kPairBlock} +
+  pair_split_.begin(nblocks, [&](std::size_t blk) {
+    return static_cast<double>(std::min(n, (blk + 1) * kPairBlock) - blk * kPairBlock) +
            kTouchingPairCost * pair_block_touching_[blk];
   });
 }
@@ -874,23 +890,28 @@ bool World::refresh_positions_and_check() {
                                : max2) if (static_cast <std::int64_t>(pebbles_.size()) > \
                                            kParallelMin)
   {
-    const IndexRange mine = thread_body_blocks();
-    const std::size_t b_end = std::min(bodies_.size(), mine.end * kBodyBlock);
-    for (std::size_t b = mine.begin * kBodyBlock; b < b_end; ++b) {
-      const auto p0 = bodies_.pebble_begin[b], p1 = bodies_.pebble_begin[b + 1];
-      if (p1 - p0 == 1 && pebbles_.offset[p0].isZero(0.0)) {
-        pebbles_.x[p0] = bodies_.x[b];
-      } else {
-        const Mat3 R = bodies_.q[b].toRotationMatrix();
-        for (auto p = p0; p < p1; ++p) pebbles_.x[p] = bodies_.x[b] + R * pebbles_.offset[p];
-      }
-      if (have_ref) {
-        for (auto p = p0; p < p1; ++p) {
-          max2 = std::max(max2, (pebbles_.x[p] - pebble_ref_x_[p]).squaredNorm());
+    const IndexRange mine = my_blocks(place_split_);
+    for (std::size_t blk = mine.begin; blk < mine.end; ++blk) {
+      const double start = omp_get_wtime();
+      for (std::size_t b = blk * kBodyBlock; b < std::min(bodies_.size(), (blk + 1) * kBodyBlock);
+           ++b) {
+        const auto p0 = bodies_.pebble_begin[b], p1 = bodies_.pebble_begin[b + 1];
+        if (p1 - p0 == 1 && pebbles_.offset[p0].isZero(0.0)) {
+          pebbles_.x[p0] = bodies_.x[b];
+        } else {
+          const Mat3 R = bodies_.q[b].toRotationMatrix();
+          for (auto p = p0; p < p1; ++p) pebbles_.x[p] = bodies_.x[b] + R * pebbles_.offset[p];
+        }
+        if (have_ref) {
+          for (auto p = p0; p < p1; ++p) {
+            max2 = std::max(max2, (pebbles_.x[p] - pebble_ref_x_[p]).squaredNorm());
+          }
         }
       }
+      place_split_.record(blk, omp_get_wtime() - start);
     }
   }
+  place_split_.learn();
   if (!have_ref) return true;
   double max_wall = 0.0;
   for (std::size_t w = 0; w < walls_.size(); ++w) {
@@ -1033,8 +1054,9 @@ void World::compute_pebble_contacts() {
   // layers of a stack first), so halves of the list are far from equal work (in the 20k-sphere
   // benchmark one thread did 85 % of this loop). The threads split it by the touching pairs of
   // the last step, and each block counts its own for the next.
-  const IndexRange mine = thread_part(pair_block_cost_, (n + kPairBlock - 1) / kPairBlock);
+  const IndexRange mine = my_blocks(pair_split_);
   for (std::size_t blk = mine.begin; blk < mine.end; ++blk) {
+    const double start = omp_get_wtime();
     std::uint32_t touching = 0;
     for (std::size_t k = blk * kPairBlock; k < std::min(n, (blk + 1) * kPairBlock); ++k) {
       const std::uint32_t i = pairs_.a[k], j = pairs_.b[k];
@@ -1085,6 +1107,7 @@ void World::compute_pebble_contacts() {
       ++touching;
     }
     pair_block_touching_[blk] = touching;
+    pair_split_.record(blk, omp_get_wtime() - start);
   }
 }
 
@@ -1227,10 +1250,11 @@ std::uint32_t World::gather_body(std::size_t b) {
 void World::gather_forces() {
   body_stiffness_.resize(bodies_.size());
   body_rot_omega2_.resize(bodies_.size());
-  // Split by cost: see refresh_positions_and_check.
+  // Split by cost: see refresh_positions_and_check. Not timed: the integration pass, with its
+  // fused gather, is what the split learns from.
 #pragma omp parallel if (static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
   {
-    const IndexRange mine = thread_body_blocks();
+    const IndexRange mine = my_blocks(body_split_);
     for (std::size_t blk = mine.begin; blk < mine.end; ++blk) {
       std::uint32_t touching = 0;
       for (std::size_t b = blk * kBodyBlock; b < std::min(bodies_.size(), (blk + 1) * kBodyBlock);
@@ -1306,9 +1330,10 @@ void World::integrate(bool gather) {
     max                         \
     : vmax2) if (nblocks > 1 && static_cast <std::int64_t>(pebbles_.size()) > kParallelMin)
   {
-    const IndexRange mine = thread_body_blocks();
+    const IndexRange mine = my_blocks(body_split_);
     for (auto blk = static_cast<std::int64_t>(mine.begin);
          blk < static_cast<std::int64_t>(mine.end); ++blk) {
+      const double start = omp_get_wtime();
       double e_damp = 0.0, e_kin = 0.0, e_pot = 0.0;
       std::uint32_t touching = 0;
       const std::int64_t end =
@@ -1385,9 +1410,13 @@ void World::integrate(bool gather) {
         blk_kin[blk] = e_kin;
         blk_pot[blk] = e_pot;
       }
-      if (gather) body_block_touching_[static_cast<std::size_t>(blk)] = touching;
+      if (gather) {
+        body_block_touching_[static_cast<std::size_t>(blk)] = touching;
+        body_split_.record(static_cast<std::size_t>(blk), omp_get_wtime() - start);
+      }
     }
   }
+  if (gather) body_split_.learn();
   max_speed_ = std::sqrt(vmax2);
   if (track) {
     double damp = 0.0, kin = 0.0, pot = 0.0;
@@ -1403,10 +1432,12 @@ void World::integrate(bool gather) {
 }
 
 void World::step() {
+  begin_body_passes();
   const bool stale = refresh_positions_and_check();
   if (bond_index_dirty_) rebuild_bond_index();
   if (stale || need_rebuild_) rebuild_neighbours();
-  update_costs();
+  if (body_cost_dirty_) begin_body_passes();
+  begin_pair_pass();
   // Pebble-pebble and pebble-wall contacts in one parallel region.
 #pragma omp parallel if (static_cast <std::int64_t>(pairs_.size() + wall_pairs_.size()) > \
                          kParallelMin)
@@ -1414,6 +1445,7 @@ void World::step() {
     compute_pebble_contacts();
     compute_wall_contacts();
   }
+  pair_split_.learn();
   // The step is chosen from the stiffnesses computed in this step, so the first step of a packed
   // start already knows its contacts. Shear increments used the previous step's dt, which is the
   // interval over which those displacements happened. Between re-estimates the gather is fused

@@ -450,19 +450,21 @@ class World {
   std::vector<double> body_stiffness_;    // summed isotropic spring bound per body, last estimate
   std::vector<double> body_rot_omega2_;   // bound on the squared rotation frequency, last estimate
 
-  // Derived, not checkpointed: how the body and contact loops are split over the threads (see
-  // solver/core/partition.hpp). Per block of bodies, a fixed cost from its pebbles and listed
-  // contacts and bonds (refreshed when those lists are rebuilt) and the touching contacts its
-  // gather met at the last step; per block of pairs, those touching at the last step; and the
-  // running cost sums made from them each step. They decide only which thread computes what.
-  std::vector<std::uint64_t> body_block_fixed_, body_block_cost_;
+  // Derived, not checkpointed: how the body, contact and bond loops are split over the threads
+  // (solver/core/partition.hpp). Modelled costs per block of bodies: a fixed part from its
+  // pebbles and listed contacts and bonds (refreshed when those lists are rebuilt) for the
+  // gather and integration, its pebbles for their placement, and the touching contacts its
+  // gather met at the last step; per block of pairs, those touching at the last step. The
+  // splits learn from the threads' times what the models miss. They decide only which thread
+  // computes what.
+  std::vector<double> body_block_fixed_, body_block_place_;
   std::vector<std::uint32_t> body_block_touching_;
-  std::vector<std::uint64_t> pair_block_cost_;
   std::vector<std::uint32_t> pair_block_touching_;
+  AdaptiveSplit place_split_, body_split_, pair_split_, bond_split_;
   bool body_cost_dirty_ = true;
   void update_body_fixed_costs();
-  void update_costs();
-  IndexRange thread_body_blocks() const;  // this thread's blocks of kBodyBlock bodies
+  void begin_body_passes();
+  void begin_pair_pass();
 
   contact::BroadPhase broad_phase_;
   std::vector<std::uint64_t> excluded_pairs_;  // pairs whose interaction a bond owns (sorted keys)

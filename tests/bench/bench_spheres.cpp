@@ -2,11 +2,15 @@
 // about 5 mm in a box of six walls, Hertz-Mindlin (G = 28 GPa, nu = 0.25, mu = 0.5), density 2960,
 // gravity, dt = 1e-6 s, timed over a fixed number of steps.
 //
-//   bench_spheres prepare OUT.csv [--n 20000] [--seed 1] [--settle 0.1]
+//   bench_spheres prepare OUT.csv [--n 20000] [--seed 1] [--settle 0.6]
 //       stacks spheres with radii uniform in [4.75, 5.25] mm in shifted square layers, lets them
 //       settle under gravity with local damping 0.7 and the automatic step for up to --settle
 //       simulated seconds (or to equilibrium), and writes the packing as "x,y,z,radius"
 //       lines (the scene runner's CSV form), with the box size in a leading "# box" comment.
+//       The default was 0.1 s until 2026-12-15, which leaves the lattice still collapsing:
+//       7,680 contacts among 20,000 spheres (kinetic energy rising through the timed steps).
+//       After 0.6 s there are 40,452, two per sphere, with the mean force ratio at 0.03; that
+//       took 10 min on one thread.
 //   bench_spheres run IN.csv [--steps 2000] [--warmup 200] [--threads T]
 //       times the packing at dt = 1e-6 s with no local damping (to match LIGGGHTS, which has
 //       none) and prints sphere-steps per second.
@@ -201,13 +205,13 @@ int run(const std::string& in_path, int steps, int warmup, int threads) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::cerr << "usage: bench_spheres prepare OUT.csv [--n N] [--seed S] [--settle SECONDS]\n"
+    std::cerr << "usage: bench_spheres prepare OUT.csv [--n N] [--seed S] [--settle SECONDS (0.6)]\n"
                  "       bench_spheres run IN.csv [--steps N] [--warmup N] [--threads T]\n";
     return 2;
   }
   const std::string mode = argv[1], path = argv[2];
   int n = 20000, steps = 2000, warmup = 200, threads = 0;
-  double settle_s = 0.1;
+  double settle_s = 0.6;
   std::uint64_t seed = 1;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string k = argv[i];

@@ -2,9 +2,11 @@
 # The 20k-sphere benchmark, boxdem against LIGGGHTS (issues 2 and 8).
 #
 #   tests/bench/run_sphere_bench.sh [BUILD_DIR]     (default build-perf; env: REPEATS=3, STEPS=2000,
-#                                                   WORK=/tmp/boxdem_sphere_bench, N=20000)
+#                                                   WORK=/tmp/boxdem_sphere_bench, N=20000,
+#                                                   SETTLE=0.6)
 #
-# One packing, settled once by boxdem (bench_spheres prepare), is fed to both codes. Each repeat
+# One packing, settled once by boxdem (bench_spheres prepare, SETTLE simulated seconds: 0.6 s
+# gives two contacts per sphere, about 10 min on one thread), is fed to both codes. Each repeat
 # runs, interleaved: boxdem on 1 and 2 OpenMP threads, LIGGGHTS on 1 process and on 2 MPI
 # processes; the figure is the median over the repeats of sphere-steps per second over STEPS
 # steps after a 200-step warm-up (neighbour lists built, contacts established). `uptime` is
@@ -46,6 +48,7 @@ BENCH=$BUILD/tests/bench/bench_spheres
 REPEATS=${REPEATS:-3}
 STEPS=${STEPS:-2000}
 N=${N:-20000}
+SETTLE=${SETTLE:-0.6}
 WORK=${WORK:-/tmp/boxdem_sphere_bench}
 mkdir -p "$WORK"
 LOG=$WORK/log.txt
@@ -58,10 +61,10 @@ if ! command -v liggghts > /dev/null; then
     { echo "could not install liggghts (see $WORK/apt.log)"; exit 2; }
 fi
 
-PACK=$WORK/spheres_$N.csv
+PACK=$WORK/spheres_${N}_settle$SETTLE.csv
 if [ ! -s "$PACK" ]; then
   echo "settling $N spheres with boxdem (once) ..."
-  OMP_NUM_THREADS=${PREPARE_THREADS:-2} "$BENCH" prepare "$PACK" --n "$N" 2> "$WORK/prepare.log"
+  OMP_NUM_THREADS=${PREPARE_THREADS:-2} "$BENCH" prepare "$PACK" --n "$N" --settle "$SETTLE" 2> "$WORK/prepare.log"
   tail -1 "$WORK/prepare.log"
 fi
 

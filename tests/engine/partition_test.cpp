@@ -85,3 +85,80 @@ TEST(BalancedPart, MorePartsThanItemsLeaveSomeEmpty) {
 
 }  // namespace
 }  // namespace boxdem
+
+namespace boxdem {
+namespace {
+
+// Seconds each of nt simulated threads takes over its part, given the blocks' true costs and
+// each thread's speed; every block's time is recorded into the split as a parallel pass would.
+std::vector<double> simulate_pass(AdaptiveSplit& split, const std::vector<double>& model,
+                                  const std::vector<double>& truth,
+                                  const std::vector<double>& speed) {
+  const std::size_t nt = speed.size();
+  split.begin(model.size(), [&](std::size_t b) { return model[b]; });
+  std::vector<double> seconds(nt, 0.0);
+  for (std::size_t t = 0; t < nt; ++t) {
+    const IndexRange r = split.part(t, nt);
+    for (std::size_t b = r.begin; b < r.end; ++b) {
+      seconds[t] += truth[b] / speed[t];
+      split.record(b, truth[b] / speed[t]);
+    }
+  }
+  split.learn();
+  return seconds;
+}
+
+double imbalance(const std::vector<double>& seconds) {
+  return *std::max_element(seconds.begin(), seconds.end()) /
+         *std::min_element(seconds.begin(), seconds.end());
+}
+
+// The box test's shape: the model weighs every block alike, but the first fifth (the clumps)
+// truly costs four times the rest. The first pass, at equal counts, gives the first thread
+// 2.2x the second's time; the next is balanced to one block. (A correction per thread's part
+// instead of per block settled at 1.078 here: it explained the times without finding the cut.)
+TEST(AdaptiveSplit, LearnsWhatTheModelMisses) {
+  const std::vector<double> model(100, 1.0);
+  std::vector<double> truth(100, 1.0);
+  std::fill(truth.begin(), truth.begin() + 20, 4.0);
+  AdaptiveSplit split;
+  const auto first = simulate_pass(split, model, truth, {1.0, 1.0});
+  EXPECT_NEAR(first[0] / first[1], 2.2, 1e-12);  // (20 * 4 + 30) / 50
+  const auto second = simulate_pass(split, model, truth, {1.0, 1.0});
+  EXPECT_NEAR(second[0], 80.0, 1e-9);  // the cut at block 20
+  EXPECT_NEAR(second[1], 80.0, 1e-9);
+  std::vector<double> last;
+  for (int pass = 0; pass < 5; ++pass) last = simulate_pass(split, model, truth, {1, 1, 1});
+  for (double sec : last) EXPECT_NEAR(sec, 160.0 / 3.0, 4.0);  // three: within one costly block
+}
+
+// A thread that runs at half speed (a core shared with another tenant) ends with a third of
+// the work, and the cuts then stay put.
+TEST(AdaptiveSplit, ASlowThreadShedsWorkAndTheSplitSettles) {
+  const std::vector<double> model(120, 1.0), truth(120, 1.0);
+  AdaptiveSplit split;
+  for (int pass = 0; pass < 40; ++pass) simulate_pass(split, model, truth, {1.0, 0.5});
+  const IndexRange settled = split.part(1, 2);
+  EXPECT_LT(imbalance(simulate_pass(split, model, truth, {1.0, 0.5})), 1.05);
+  EXPECT_NEAR(static_cast<double>(settled.end - settled.begin), 40.0, 2.0);
+  for (int pass = 0; pass < 20; ++pass) simulate_pass(split, model, truth, {1.0, 0.5});
+  EXPECT_NEAR(static_cast<double>(split.part(1, 2).begin), static_cast<double>(settled.begin),
+              1.0);
+}
+
+// The model's changes act at once: a block whose touching contacts double weighs twice as much
+// at its next pass, at the rate learnt for it. Blocks never timed count at the mean rate.
+TEST(AdaptiveSplit, TheModelScalesWhatWasLearnt) {
+  AdaptiveSplit split;
+  split.begin(4, [](std::size_t) { return 1.0; });
+  for (std::size_t b = 0; b < 3; ++b) split.record(b, 2.0);  // block 3 not timed
+  split.learn();
+  EXPECT_EQ(split.rates()[0], 2.0);
+  EXPECT_EQ(split.rates()[3], 0.0);
+  split.begin(4, [](std::size_t b) { return b == 0 ? 2.0 : 1.0; });
+  // Weights 4, 2, 2, 2 (the untimed block at the mean rate 2): half of 10 is reached at block 1.
+  EXPECT_EQ(split.part(0, 2).end, 2u);
+}
+
+}  // namespace
+}  // namespace boxdem
