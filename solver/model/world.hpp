@@ -455,8 +455,8 @@ class World {
   // pebbles and listed contacts and bonds (refreshed when those lists are rebuilt) for the
   // gather and integration, its pebbles for their placement, and the touching contacts its
   // gather met at the last step; per block of pairs, those touching at the last step. The
-  // splits learn from the threads' times what the models miss. They decide only which thread
-  // computes what.
+  // splits learn from each block's measured time what the models miss. They decide only which
+  // thread computes what.
   std::vector<double> body_block_fixed_, body_block_place_;
   std::vector<std::uint32_t> body_block_touching_;
   std::vector<std::uint32_t> pair_block_touching_;
