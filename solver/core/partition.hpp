@@ -9,10 +9,8 @@
 // Which thread computes an item never changes a number: every item writes only its own slots.
 #pragma once
 #include <algorithm>
-#include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <type_traits>
 #include <vector>
 
 namespace boxdem {
@@ -26,21 +24,14 @@ struct IndexRange {
 // prefix[i + 1] - prefix[i] the cost of item i >= 0. The parts are contiguous, in order, cover
 // [0, n) exactly, and each ends at the first item whose running cost reaches its share. A
 // prefix of the wrong size (costs not yet known, or items added since) gives equal counts.
-template <class T>
-IndexRange balanced_part(const std::vector<T>& prefix, std::size_t n, std::size_t part,
-                         std::size_t parts) {
+inline IndexRange balanced_part(const std::vector<double>& prefix, std::size_t n, std::size_t part,
+                                std::size_t parts) {
   if (parts == 0 || part >= parts) return {n, n};
   const auto cut = [&](std::size_t k) -> std::size_t {
     if (k == 0) return 0;
     if (k >= parts) return n;
-    if (prefix.size() != n + 1 || !(prefix.back() > T{0})) return n * k / parts;
-    T target;
-    if constexpr (std::is_integral_v<T>) {
-      // floor(total * k / parts), without the product's overflow.
-      target = prefix.back() / parts * k + prefix.back() % parts * k / parts;
-    } else {
-      target = prefix.back() * static_cast<T>(k) / static_cast<T>(parts);
-    }
+    if (prefix.size() != n + 1 || !(prefix.back() > 0.0)) return n * k / parts;
+    const double target = prefix.back() * static_cast<double>(k) / static_cast<double>(parts);
     const auto it = std::lower_bound(prefix.begin(), prefix.end(), target);
     return static_cast<std::size_t>(it - prefix.begin());
   };
@@ -48,11 +39,11 @@ IndexRange balanced_part(const std::vector<T>& prefix, std::size_t n, std::size_
 }
 
 // Running sums of per-item costs, in the form balanced_part reads.
-template <class T, class Cost>
-void cost_prefix(std::vector<T>& prefix, std::size_t n, const Cost& cost) {
+template <class Cost>
+void cost_prefix(std::vector<double>& prefix, std::size_t n, const Cost& cost) {
   prefix.resize(n + 1);
-  prefix[0] = T{0};
-  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + static_cast<T>(cost(i));
+  prefix[0] = 0.0;
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + static_cast<double>(cost(i));
 }
 
 // A split of blocks over the threads that learns from the blocks' measured times. A cost model
@@ -63,7 +54,8 @@ void cost_prefix(std::vector<T>& prefix, std::size_t n, const Cost& cost) {
 // own passes took, smoothed over a few steps; a block on a thread slowed by another tenant
 // weighs more, so that thread sheds work. Timing each block, not each thread's part, is what
 // lets the cuts find the work inside a part: a per-part correction settles where it explains
-// the times it sees, 8 % out of balance in a test below. Only which thread computes a block
+// the times it sees (7.8 % out of balance, simulated, in AdaptiveSplit.LearnsWhatTheModelMisses's
+// case). Only which thread computes a block
 // depends on this, never a result.
 class AdaptiveSplit {
  public:

@@ -11,16 +11,16 @@
 namespace boxdem {
 namespace {
 
-std::vector<std::uint64_t> prefix_of(const std::vector<std::uint64_t>& costs) {
-  std::vector<std::uint64_t> prefix;
+std::vector<double> prefix_of(const std::vector<double>& costs) {
+  std::vector<double> prefix;
   cost_prefix(prefix, costs.size(), [&](std::size_t i) { return costs[i]; });
   return prefix;
 }
 
 // Checks that the parts tile [0, n) in order and returns their costs.
-std::vector<std::uint64_t> part_costs(const std::vector<std::uint64_t>& costs, std::size_t parts) {
+std::vector<double> part_costs(const std::vector<double>& costs, std::size_t parts) {
   const auto prefix = prefix_of(costs);
-  std::vector<std::uint64_t> out;
+  std::vector<double> out;
   std::size_t next = 0;
   for (std::size_t p = 0; p < parts; ++p) {
     const IndexRange r = balanced_part(prefix, costs.size(), p, parts);
@@ -36,49 +36,49 @@ std::vector<std::uint64_t> part_costs(const std::vector<std::uint64_t>& costs, s
 TEST(BalancedPart, CostsBunchedAtTheStartAreSplitByCostNotByCount) {
   // The 20k-sphere benchmark's shape: the touching contacts (cost 41) in the first fifth of the
   // list, the rest cost 1. Equal halves by count would give the first part 94 % of the work.
-  std::vector<std::uint64_t> costs(1000, 1);
+  std::vector<double> costs(1000, 1);
   std::fill(costs.begin(), costs.begin() + 200, 41);
   const auto two = part_costs(costs, 2);
-  EXPECT_LE(std::max(two[0], two[1]) - std::min(two[0], two[1]), 41u);
+  EXPECT_LE(std::max(two[0], two[1]) - std::min(two[0], two[1]), 41.0);
   // Of 200 * 41 + 800 = 9000, the first part ends where its cost first reaches 4500: 110 * 41.
   EXPECT_EQ(balanced_part(prefix_of(costs), costs.size(), 0, 2).end, 110u);
   const auto three = part_costs(costs, 3);
-  for (auto c : three) EXPECT_NEAR(static_cast<double>(c), 3000.0, 41.0);
+  for (auto c : three) EXPECT_NEAR(c, 3000.0, 41.0);
 }
 
 TEST(BalancedPart, EveryPartStaysWithinOneItemOfItsShare) {
-  std::vector<std::uint64_t> costs;
+  std::vector<double> costs;
   std::uint64_t x = 12345;
   for (int i = 0; i < 777; ++i) {
     x = x * 6364136223846793005ull + 1442695040888963407ull;
-    costs.push_back((x >> 33) % 50);  // zeros included
+    costs.push_back(static_cast<double>((x >> 33) % 50));  // zeros included
   }
-  const std::uint64_t total = prefix_of(costs).back();
-  const std::uint64_t biggest = *std::max_element(costs.begin(), costs.end());
+  const double total = prefix_of(costs).back();
+  const double biggest = *std::max_element(costs.begin(), costs.end());
   for (std::size_t parts : {1, 2, 3, 4, 7, 16}) {
     const auto got = part_costs(costs, parts);
     for (auto c : got) {
-      EXPECT_LE(static_cast<double>(c), static_cast<double>(total) / parts + biggest) << parts;
+      EXPECT_LE(c, total / static_cast<double>(parts) + biggest) << parts;
     }
   }
 }
 
 TEST(BalancedPart, EqualCountsWhenCostsAreUnknownOrZero) {
-  const std::vector<std::uint64_t> stale(5, 1);  // a prefix for 4 items, read for 10
+  const std::vector<double> stale(5, 1);  // a prefix for 4 items, read for 10
   EXPECT_EQ(balanced_part(stale, 10, 0, 2).end, 5u);
   EXPECT_EQ(balanced_part(stale, 10, 1, 2).begin, 5u);
   EXPECT_EQ(balanced_part(stale, 10, 1, 2).end, 10u);
-  const std::vector<std::uint64_t> zeros(11, 0);
+  const std::vector<double> zeros(11, 0);
   EXPECT_EQ(balanced_part(zeros, 10, 0, 3).end, 3u);
   EXPECT_EQ(balanced_part(zeros, 10, 2, 3).begin, 6u);
 }
 
 TEST(BalancedPart, MorePartsThanItemsLeaveSomeEmpty) {
-  const std::vector<std::uint64_t> costs{5, 5};
+  const std::vector<double> costs{5, 5};
   const auto got = part_costs(costs, 8);
-  std::uint64_t sum = 0;
+  double sum = 0;
   for (auto c : got) sum += c;
-  EXPECT_EQ(sum, 10u);
+  EXPECT_EQ(sum, 10.0);
   const IndexRange none = balanced_part(prefix_of(costs), 2, 8, 8);  // no such part
   EXPECT_EQ(none.begin, none.end);
 }
@@ -142,8 +142,7 @@ TEST(AdaptiveSplit, ASlowThreadShedsWorkAndTheSplitSettles) {
   EXPECT_LT(imbalance(simulate_pass(split, model, truth, {1.0, 0.5})), 1.05);
   EXPECT_NEAR(static_cast<double>(settled.end - settled.begin), 40.0, 2.0);
   for (int pass = 0; pass < 20; ++pass) simulate_pass(split, model, truth, {1.0, 0.5});
-  EXPECT_NEAR(static_cast<double>(split.part(1, 2).begin), static_cast<double>(settled.begin),
-              1.0);
+  EXPECT_NEAR(static_cast<double>(split.part(1, 2).begin), static_cast<double>(settled.begin), 1.0);
 }
 
 // The model's changes act at once: a block whose touching contacts double weighs twice as much
