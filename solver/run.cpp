@@ -191,10 +191,12 @@ RunResult run_box_test(const nlohmann::json& spec_json, const std::filesystem::p
   // The checkpoint may be the preparation's (the run stopped before loading began): that one is
   // continued by the preparation below.
   std::optional<Checkpoint> box_checkpoint;
+  bool preparation_checkpoint = false;
   if (control.resume && !control.checkpoint_path.empty() &&
       std::filesystem::exists(control.checkpoint_path)) {
     const std::string bytes = io::read_file(control.checkpoint_path);
-    if (!scenario::is_prepare_checkpoint(bytes)) box_checkpoint = parse_checkpoint(bytes);
+    preparation_checkpoint = scenario::is_prepare_checkpoint(bytes);
+    if (!preparation_checkpoint) box_checkpoint = parse_checkpoint(bytes);
   }
   if (box_checkpoint) {
     Checkpoint& ck = *box_checkpoint;
@@ -208,7 +210,10 @@ RunResult run_box_test(const nlohmann::json& spec_json, const std::filesystem::p
     bed_file = control.sample_file;
     if (bed_file.empty()) {
       bed_file = bed_path_for(control, results_file);
-      if (!(control.resume && std::filesystem::exists(bed_file))) {
+      // A preparation checkpoint is newer than any bed beside it: a run writes its bed only when
+      // its preparation ends, and its next checkpoint is then a box test's. So a bed found with
+      // one is an earlier run's, and the preparation goes on (and replaces it).
+      if (!(control.resume && !preparation_checkpoint && std::filesystem::exists(bed_file))) {
         const scenario::PreparedBed bed =
             prepare_with_checkpoints(spec, control, rep, share, control.checkpoint_path);
         if (!bed.completed) {

@@ -47,14 +47,6 @@ std::string run_capture(const std::string& cmd, int* status = nullptr) {
   return out;
 }
 
-std::string file_head(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::string head(4, '\0');
-  in.read(head.data(), 4);
-  head.resize(static_cast<std::size_t>(in.gcount()));
-  return head;
-}
-
 // Starts `boxdem COMMAND SPEC -o OUT --checkpoint CK --quiet --threads 1` in a child process.
 pid_t spawn(const char* command, const fs::path& spec, const fs::path& out, const fs::path& ck) {
   const std::string bin = BOXDEM_BINARY;
@@ -65,6 +57,35 @@ pid_t spawn(const char* command, const fs::path& spec, const fs::path& out, cons
     ::_exit(127);
   }
   return pid;
+}
+
+// Reads `ck` every 2 ms and kills `pid` with SIGKILL once `ready` holds for its bytes.
+// Checkpoints are renamed into place whole, so a read sees one complete checkpoint or none.
+// Reaps the child; false if it ended first.
+template <class Ready>
+bool kill_when(pid_t pid, const fs::path& ck, Ready ready) {
+  bool killed = false;
+  for (int i = 0; i < 30000 && !killed; ++i) {
+    std::ifstream in(ck, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (ready(bytes)) {
+      ::kill(pid, SIGKILL);
+      killed = true;
+    }
+    int wst = 0;
+    if (!killed && ::waitpid(pid, &wst, WNOHANG) == pid) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  int wst = 0;
+  ::waitpid(pid, &wst, 0);
+  return killed;
+}
+
+// `boxdem run SPEC -o OUT --checkpoint CK --resume --quiet --threads 1`; returns its stdout.
+std::string resume_run(const fs::path& spec, const fs::path& out, const fs::path& ck, int* status) {
+  return run_capture(std::string(BOXDEM_BINARY) + " run " + spec.string() + " -o " + out.string() +
+                         " --checkpoint " + ck.string() + " --resume --quiet --threads 1",
+                     status);
 }
 
 // Drops what legitimately differs between two runs of the same spec (wall-clock time).
@@ -318,32 +339,52 @@ TEST(BoxTestCheckpoint, KillNineAndResumeIsBitIdentical) {
       bin + " run " + spec.string() + " -o " + ref.string() + " --quiet --threads 1", &st);
   ASSERT_EQ(st, 0) << ref_out;
 
-  // The same run, killed with SIGKILL once a checkpoint exists.
+  // The same run, killed with SIGKILL once a checkpoint exists. The preparation's checkpoints
+  // come first (PrepareResume tests those); this waits for loading's.
   const pid_t pid = spawn("run", spec, res, ck);
   ASSERT_GE(pid, 0);
-  bool killed = false;
-  for (int i = 0; i < 6000; ++i) {
-    // The preparation's checkpoints come first (PrepareResume tests those); wait for loading's.
-    if (file_head(ck) == "BXCK") {
-      ::kill(pid, SIGKILL);
-      killed = true;
-      break;
-    }
-    int wst = 0;
-    if (::waitpid(pid, &wst, WNOHANG) == pid) break;  // finished before a checkpoint appeared
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  int wst = 0;
-  ::waitpid(pid, &wst, 0);
-  ASSERT_TRUE(killed) << "no checkpoint appeared before the run ended";
+  ASSERT_TRUE(kill_when(pid, ck, [](const std::string& bytes) {
+    return bytes.rfind("BXCK", 0) == 0;
+  })) << "no checkpoint appeared before the run ended";
   EXPECT_FALSE(fs::exists(res));  // a killed run leaves no results file that looks complete
 
-  const std::string resumed =
-      run_capture(bin + " run " + spec.string() + " -o " + res.string() + " --checkpoint " +
-                      ck.string() + " --resume --quiet --threads 1",
-                  &st);
+  const std::string resumed = resume_run(spec, res, ck, &st);
   ASSERT_EQ(st, 0) << resumed;
   EXPECT_EQ(comparable(json::parse(resumed)), comparable(json::parse(ref_out)));
+}
+
+// A run killed while it prepares its bed leaves a preparation checkpoint; a bed found beside it
+// is an earlier run's (a run writes its bed only once its preparation ends). Resumed, the run
+// goes on with its own preparation, replaces that bed, and gives an uninterrupted run's numbers.
+TEST(BoxTestCheckpoint, ResumedPreparationReplacesAnEarlierRunsBed) {
+  const std::string bin = BOXDEM_BINARY;
+  const fs::path spec = scratch("stale.json"), other = scratch("stale_other.json");
+  { std::ofstream(spec) << json{{"preset", "tiny"}, {"seed", 5}, {"cycles", 1}}.dump(); }
+  { std::ofstream(other) << json{{"preset", "tiny"}, {"seed", 6}}.dump(); }
+  const fs::path ref = scratch("stale_ref.h5"), res = scratch("stale_res.h5"),
+                 ck = scratch("stale.ckpt"), old_bed = scratch("stale_old_bed.h5");
+  int st = 0;
+  const std::string ref_out = run_capture(
+      bin + " run " + spec.string() + " -o " + ref.string() + " --quiet --threads 1", &st);
+  ASSERT_EQ(st, 0) << ref_out;
+  const std::string prep = run_capture(
+      bin + " prepare " + other.string() + " -o " + old_bed.string() + " --quiet --threads 1 2>&1",
+      &st);
+  ASSERT_EQ(st, 0) << prep;
+
+  const pid_t pid = spawn("run", spec, res, ck);
+  ASSERT_GE(pid, 0);
+  ASSERT_TRUE(kill_when(pid, ck, scenario::is_prepare_checkpoint))
+      << "the run ended before a preparation checkpoint appeared";
+  const fs::path bed = ck.string() + ".bed.h5";
+  ASSERT_FALSE(fs::exists(bed));  // written only when the preparation ends
+  fs::copy_file(old_bed, bed);
+
+  const std::string resumed = resume_run(spec, res, ck, &st);
+  ASSERT_EQ(st, 0) << resumed;
+  EXPECT_EQ(comparable(json::parse(resumed)), comparable(json::parse(ref_out)));
+  World w;
+  EXPECT_EQ(scenario::load_bed(bed, w).settings.prepare.seed, 5u);  // the run's own bed now
 }
 
 // `boxdem prepare` killed with SIGKILL once a checkpoint from within a phase exists, then resumed,
@@ -373,25 +414,12 @@ TEST(BoxTestCheckpoint, PrepareKilledAndResumedWritesTheSameSample) {
 
   const pid_t pid = spawn("prepare", spec, res, ck);
   ASSERT_GE(pid, 0);
-  // Checkpoints are renamed into place whole, so a read sees one complete checkpoint or none.
-  // Killed once one stands within the compaction (past its start).
-  bool killed = false;
-  for (int i = 0; i < 30000 && !killed; ++i) {
-    std::ifstream in(ck, std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (scenario::is_prepare_checkpoint(bytes)) {
-      const scenario::PrepareCheckpointInfo at = scenario::describe_prepare_checkpoint(bytes);
-      if (at.phase == "compact" && at.phase_time_s > 0.0) {
-        ::kill(pid, SIGKILL);
-        killed = true;
-      }
-    }
-    int wst = 0;
-    if (!killed && ::waitpid(pid, &wst, WNOHANG) == pid) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  int wst = 0;
-  ::waitpid(pid, &wst, 0);
+  // Killed once a checkpoint stands within the compaction (past its start).
+  const bool killed = kill_when(pid, ck, [](const std::string& bytes) {
+    if (!scenario::is_prepare_checkpoint(bytes)) return false;
+    const scenario::PrepareCheckpointInfo at = scenario::describe_prepare_checkpoint(bytes);
+    return at.phase == "compact" && at.phase_time_s > 0.0;
+  });
   ASSERT_TRUE(killed) << "the preparation ended before a checkpoint within its compaction";
   EXPECT_FALSE(fs::exists(res));
 
