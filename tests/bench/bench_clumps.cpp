@@ -2,10 +2,11 @@
 // library's ballast stones, sieve sizes uniform in 31.5-50 mm), settled in a box of six walls,
 // Hertz-Mindlin (G = 28 GPa, nu = 0.25, mu = 0.5), density 2960, gravity, timed at a fixed step.
 //
-//   bench_clumps prepare OUT.json [--n 1500] [--seed 1] [--settle 0.05]
+//   bench_clumps prepare OUT.json [--n 1500] [--seed 1] [--settle 2.0]
 //       places the clumps with random orientations on a lattice in a box 1.2 x 1.4 m (walls at 0
 //       and the box size), lets them fall and settle (g = 9.81, local damping 0.7, automatic step)
-//       for up to --settle simulated seconds, and writes the packing as a scene file
+//       until they rest in contact (mean force ratio and largest speed below 2e-3) or for
+//       --settle simulated seconds, and writes the packing as a scene file
 //       (schemas/scene.schema.json) whose clumps carry their pebbles, mass, centre of mass and
 //       inertia tensor, so that another code can be fed exactly the same bodies.
 //   bench_clumps run SCENE.json [--steps 1000] [--warmup 100] [--threads T] [--dt 5e-6]
@@ -142,11 +143,15 @@ int prepare(const std::string& out_path, int n, std::uint64_t seed, double settl
   w.settings().dt.automatic = true;
   w.settings().dt.max_s = 2e-5;
   const auto t0 = std::chrono::steady_clock::now();
+  // Clumps still falling have no contacts, so a low force ratio and a low speed mean rest only
+  // once every clump touches something: the bed's contacts then outnumber its clumps.
   while (w.time() < settle_s) {
     w.run_steps(1000);
     std::fprintf(stderr, "settle: t = %.4f s, dt %.2e, ratio %.2e, vmax %.2e m/s, contacts %zu\n",
                  w.time(), w.dt(), w.mean_force_ratio(), w.max_speed(), w.active_contacts());
-    if (w.mean_force_ratio() < 2e-3 && w.max_speed() < 2e-3) break;
+    if (w.active_contacts() > w.bodies().size() && w.mean_force_ratio() < 2e-3 &&
+        w.max_speed() < 2e-3)
+      break;
   }
   double top = 0.0;
   for (std::size_t p = 0; p < w.pebbles().size(); ++p) {
@@ -169,18 +174,21 @@ int prepare(const std::string& out_path, int n, std::uint64_t seed, double settl
                       {"inertia_kg_m2", {I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2)}}});
   }
   const double lid = std::ceil((top + 0.01) * 100.0) / 100.0;
-  json out = {
-      {"description", "bench_clumps packing: " + std::to_string(bd.size()) +
-                          " clumps of 41 pebbles settled for " + std::to_string(w.time()) + " s"},
-      {"materials", {material()}},
-      {"walls", walls(lid)},
-      {"clumps", clumps},
-      {"time_step", 5e-6},
-      {"steps", 1000}};
+  json out = {{"description", "bench_clumps packing: " + std::to_string(bd.size()) +
+                                  " clumps of 41 pebbles settled for " + std::to_string(w.time()) +
+                                  " s, " + std::to_string(w.active_contacts()) + " contacts"},
+              {"materials", {material()}},
+              {"walls", walls(lid)},
+              {"clumps", clumps},
+              {"time_step", 5e-6},
+              {"steps", 1000}};
   std::ofstream(out_path) << out.dump();
   std::fprintf(
-      stderr, "prepared %zu clumps in %.0f s wall, bed top %.3f m, lid %.2f m\n", bd.size(),
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), top, lid);
+      stderr,
+      "prepared %zu clumps in %.0f s wall: settled %.3f s, %zu contacts, mean force ratio %.2e, "
+      "largest speed %.2e m/s, bed top %.3f m, lid %.2f m\n",
+      bd.size(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+      w.time(), w.active_contacts(), w.mean_force_ratio(), w.max_speed(), top, lid);
   return 0;
 }
 
@@ -262,16 +270,17 @@ int lammps(const std::string& path, const std::string& dir) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::cerr << "usage: bench_clumps prepare OUT.json [--n N] [--seed S] [--settle SECONDS]\n"
-                 "       bench_clumps run SCENE.json [--steps N] [--warmup N] [--threads T] "
-                 "[--dt S]\n"
-                 "       bench_clumps lammps SCENE.json DIR\n";
+    std::cerr
+        << "usage: bench_clumps prepare OUT.json [--n N] [--seed S] [--settle SECONDS (2.0)]\n"
+           "       bench_clumps run SCENE.json [--steps N] [--warmup N] [--threads T] "
+           "[--dt S]\n"
+           "       bench_clumps lammps SCENE.json DIR\n";
     return 2;
   }
   const std::string mode = argv[1], path = argv[2];
   if (mode == "lammps") return argc > 3 ? lammps(path, argv[3]) : 2;
   int n = 1500, steps = 1000, warmup = 100, threads = 0;
-  double settle_s = 0.05, dt = 5e-6;
+  double settle_s = 2.0, dt = 5e-6;
   std::uint64_t seed = 1;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string k = argv[i];

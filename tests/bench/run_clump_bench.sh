@@ -2,10 +2,12 @@
 # The clump benchmark, boxdem against LAMMPS `fix rigid/small` (issue 8).
 #
 #   tests/bench/run_clump_bench.sh [BUILD_DIR]     (default build-perf; env: REPEATS=3, STEPS=1000,
-#                                                  N=1500, WORK=/tmp/boxdem_clump_bench)
+#                                                  N=1500, WORK=/tmp/boxdem_clump_bench,
+#                                                  SETTLE=2.0)
 #
 # One packing of ~1,500 clumps of 41 pebbles (bench_clumps prepare: bubble-pack templates of the
-# library's eight ballast stones, sieve sizes 31.5-50 mm, settled once by boxdem) is written as a
+# library's eight ballast stones, sieve sizes 31.5-50 mm, settled once by boxdem until the clumps
+# rest in contact, or for at most SETTLE simulated seconds) is written as a
 # scene file; the same bodies (pebble positions and radii, mass, centre of mass, inertia tensor)
 # go to LAMMPS as a data file and a rigid/small infile. Each repeat runs, interleaved, boxdem on
 # 1 and 2 threads and LAMMPS on 1 and 2 MPI processes; figures are medians of clump-steps per
@@ -61,12 +63,15 @@ if ! command -v lmp > /dev/null; then
     { echo "could not install lammps (see $WORK/apt.log)"; exit 2; }
 fi
 
-SCENE=$WORK/clumps_$N.json
+SETTLE=${SETTLE:-2.0}
+# Named by the settling time, so that a packing settled for less is never timed by mistake.
+SCENE=$WORK/clumps_${N}_settle$SETTLE.json
 if [ ! -s "$SCENE" ]; then
   echo "settling $N clumps with boxdem (once) ..."
-  OMP_NUM_THREADS=${PREPARE_THREADS:-2} "$BENCH" prepare "$SCENE" --n "$N" 2> "$WORK/prepare.log"
-  tail -1 "$WORK/prepare.log"
+  OMP_NUM_THREADS=${PREPARE_THREADS:-2} "$BENCH" prepare "$SCENE" --n "$N" --settle "$SETTLE" \
+    2> "$WORK/prepare.log"
 fi
+tail -1 "$WORK/prepare.log" 2> /dev/null || true
 INFO=$("$BENCH" lammps "$SCENE" "$WORK")
 echo "$INFO"
 NCL=$(echo "$INFO" | sed 's/.*clumps=\([0-9]*\).*/\1/')
