@@ -1184,6 +1184,12 @@ std::uint32_t World::gather_body(std::size_t b) {
   Mat3 k_rot = Mat3::Zero();
   const Vec3 xb = bodies_.x[b];
   for (auto p = bodies_.pebble_begin[b]; p < bodies_.pebble_begin[b + 1]; ++p) {
+    // Most pebbles of a clump touch nothing and list nothing: their share of the body's force and
+    // torque is zero, and the lever arm and its cross product were a third of a clump's gather.
+    if (pebble_entry_begin_[p] == pebble_entry_begin_[p + 1] &&
+        pebble_wall_begin_[p] == pebble_wall_begin_[p + 1] &&
+        bond_entry_begin_[p] == bond_entry_begin_[p + 1])
+      continue;
     Vec3 fp = Vec3::Zero(), tp = Vec3::Zero();
     const Vec3 xp = pebbles_.x[p];
     for (auto e = pebble_entry_begin_[p]; e < pebble_entry_begin_[p + 1]; ++e) {
