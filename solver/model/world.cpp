@@ -844,17 +844,21 @@ void World::update_body_fixed_costs() {
   body_block_fixed_.assign(nblocks, 0.0);
   body_block_place_.assign(nblocks, 0.0);
   body_block_touching_.assign(nblocks, 0);
+  body_listed_begin_.assign(nb + 1, 0);
+  listed_pebbles_.clear();
   for (std::size_t blk = 0; blk < nblocks; ++blk) {
     for (std::size_t b = blk * kBodyBlock; b < std::min(nb, (blk + 1) * kBodyBlock); ++b) {
       const auto p0 = bodies_.pebble_begin[b], p1 = bodies_.pebble_begin[b + 1];
       body_block_fixed_[blk] += kBodyCost;
       body_block_place_[blk] += 1.0 + kPebbleCost * static_cast<double>(p1 - p0);
       for (auto p = p0; p < p1; ++p) {
+        const double pairs = entries(pebble_entry_begin_, p),
+                     walls = entries(pebble_wall_begin_, p), bonds = entries(bond_entry_begin_, p);
         // A bond is always summed, as a touching contact is.
-        body_block_fixed_[blk] += kPebbleCost + entries(pebble_entry_begin_, p) +
-                                  entries(pebble_wall_begin_, p) +
-                                  kTouchingEntryCost * entries(bond_entry_begin_, p);
+        body_block_fixed_[blk] += kPebbleCost + pairs + walls + kTouchingEntryCost * bonds;
+        if (pairs + walls + bonds > 0.0) listed_pebbles_.push_back(p);
       }
+      body_listed_begin_[b + 1] = static_cast<std::uint32_t>(listed_pebbles_.size());
     }
   }
   body_cost_dirty_ = false;
@@ -1183,13 +1187,9 @@ std::uint32_t World::gather_body(std::size_t b) {
   double k_sum = 0.0, k_bond_rot = 0.0;
   Mat3 k_rot = Mat3::Zero();
   const Vec3 xb = bodies_.x[b];
-  for (auto p = bodies_.pebble_begin[b]; p < bodies_.pebble_begin[b + 1]; ++p) {
-    // Most pebbles of a clump touch nothing and list nothing: their share of the body's force and
-    // torque is zero, and the lever arm and its cross product were a third of a clump's gather.
-    if (pebble_entry_begin_[p] == pebble_entry_begin_[p + 1] &&
-        pebble_wall_begin_[p] == pebble_wall_begin_[p + 1] &&
-        bond_entry_begin_[p] == bond_entry_begin_[p + 1])
-      continue;
+  // Only the pebbles that list something: the others' shares of force and torque are zero.
+  for (auto i = body_listed_begin_[b]; i < body_listed_begin_[b + 1]; ++i) {
+    const std::uint32_t p = listed_pebbles_[i];
     Vec3 fp = Vec3::Zero(), tp = Vec3::Zero();
     const Vec3 xp = pebbles_.x[p];
     for (auto e = pebble_entry_begin_[p]; e < pebble_entry_begin_[p + 1]; ++e) {

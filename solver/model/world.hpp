@@ -462,6 +462,10 @@ class World {
   std::vector<std::uint32_t> pair_block_touching_;
   AdaptiveSplit place_split_, body_split_, pair_split_, bond_split_;
   bool body_cost_dirty_ = true;
+  // Derived with the costs: each body's pebbles that list a pair, a wall pair or a bond, in
+  // pebble order (CSR per body). The gather visits only these; a clump's other pebbles (most of
+  // its 41) carry no force, and looping over them was most of a clump's gather.
+  std::vector<std::uint32_t> body_listed_begin_, listed_pebbles_;
   void update_body_fixed_costs();
   void begin_body_passes();
   void begin_pair_pass();

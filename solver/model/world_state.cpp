@@ -283,6 +283,7 @@ void World::load_state(const std::string& bytes) {
   collect_wall_bonds();
   bond_batches_dirty_ = true;
   bond_lanes_live_ = false;  // the loaded states replace whatever the lanes held
+  body_cost_dirty_ = true;   // the loaded lists replace those the derived costs were built from
 
   r.expect("TIME");
   time_ = r.get<double>();
