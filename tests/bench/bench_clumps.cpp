@@ -34,6 +34,7 @@
 #include "solver/geometry/shapes.hpp"
 #include "solver/model/world.hpp"
 #include "solver/scenario/scene.hpp"
+#include "tests/bench/state_hash.hpp"
 
 namespace {
 
@@ -210,10 +211,11 @@ int run(const std::string& path, int steps, int warmup, int threads, double dt) 
   const double n = static_cast<double>(w.bodies().size());
   std::printf(
       "boxdem clumps=%zu pebbles=%zu threads=%d steps=%d seconds=%.4f clump_steps_per_s=%.4e "
-      "cpu_seconds=%.4f clump_steps_per_cpu_s=%.4e contacts=%zu rebuilds=%llu\n",
+      "cpu_seconds=%.4f clump_steps_per_cpu_s=%.4e contacts=%zu rebuilds=%llu state_hash=%016llx\n",
       w.bodies().size(), w.pebbles().size(), omp_get_max_threads(), steps, secs, n * steps / secs,
       cpu, n * steps / cpu, w.active_contacts(),
-      static_cast<unsigned long long>(w.neighbour_rebuilds() - rebuilds0));
+      static_cast<unsigned long long>(w.neighbour_rebuilds() - rebuilds0),
+      static_cast<unsigned long long>(boxdem::bench::state_hash(w)));
   return 0;
 }
 

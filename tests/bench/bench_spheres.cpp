@@ -33,6 +33,7 @@
 
 #include "solver/core/random.hpp"
 #include "solver/model/world.hpp"
+#include "tests/bench/state_hash.hpp"
 
 namespace {
 
@@ -174,23 +175,7 @@ int run(const std::string& in_path, int steps, int warmup, int threads) {
   const double cpu = cpu_seconds() - c0;
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double n = static_cast<double>(w.bodies().size());
-  // FNV-1a over the bits of every position and velocity: two builds (or thread counts) that print
-  // the same hash computed the same trajectory, bit for bit.
-  std::uint64_t hash = 1469598103934665603ull;
-  const auto mix = [&hash](const boxdem::Vec3& v) {
-    for (int c = 0; c < 3; ++c) {
-      std::uint64_t bits = 0;
-      std::memcpy(&bits, &v[c], sizeof bits);
-      for (int byte = 0; byte < 8; ++byte) {
-        hash ^= (bits >> (8 * byte)) & 0xffu;
-        hash *= 1099511628211ull;
-      }
-    }
-  };
-  for (std::size_t b = 0; b < w.bodies().size(); ++b) {
-    mix(w.bodies().x[b]);
-    mix(w.bodies().v[b]);
-  }
+  const std::uint64_t hash = boxdem::bench::state_hash(w);
   std::printf(
       "boxdem spheres=%zu threads=%d steps=%d seconds=%.4f sphere_steps_per_s=%.4e "
       "cpu_seconds=%.4f sphere_steps_per_cpu_s=%.4e contacts=%zu rebuilds=%llu "
@@ -205,8 +190,9 @@ int run(const std::string& in_path, int steps, int warmup, int threads) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::cerr << "usage: bench_spheres prepare OUT.csv [--n N] [--seed S] [--settle SECONDS (0.6)]\n"
-                 "       bench_spheres run IN.csv [--steps N] [--warmup N] [--threads T]\n";
+    std::cerr
+        << "usage: bench_spheres prepare OUT.csv [--n N] [--seed S] [--settle SECONDS (0.6)]\n"
+           "       bench_spheres run IN.csv [--steps N] [--warmup N] [--threads T]\n";
     return 2;
   }
   const std::string mode = argv[1], path = argv[2];
