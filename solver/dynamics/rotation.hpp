@@ -58,9 +58,14 @@ inline Quat free_rotation_drift(const Quat& q_in, const Vec3& L_world, const Vec
     const double pa = pi[a], pb = pi[b];
     pi[a] = c * pa + sn * pb;
     pi[b] = -sn * pa + c * pb;
-    Quat r(ch, 0.0, 0.0, 0.0);
-    r.vec()[k] = sh;
-    q = q * r;
+    // q * (ch, sh e_k), written out: the general product spent twelve of its sixteen products
+    // on the zeros of the sub-rotation, and a zero term changes no sum, so the values are the
+    // product's.
+    const double qw = q.w(), qk = q.vec()[k], qa = q.vec()[a], qb = q.vec()[b];
+    q.w() = qw * ch - qk * sh;
+    q.vec()[k] = qw * sh + qk * ch;
+    q.vec()[a] = qa * ch + qb * sh;
+    q.vec()[b] = qb * ch - qa * sh;
   }
   return q.normalized();
 }
