@@ -21,8 +21,10 @@ constexpr std::size_t kBlock = 1024;  // fixed work partition for ordered sums
 // and results do not depend on the choice.
 constexpr std::int64_t kParallelMin = 2048;
 // Bodies per block of the integration pass: small enough that a few thousand clumps still split
-// evenly over the threads, fixed so that the per-block energy sums do not depend on them.
-constexpr std::size_t kBodyBlock = 256;
+// evenly over the threads (at 256, the 1,500 clumps of the clump benchmark made six blocks, and
+// the placement pass split them four to two), fixed so that the per-block energy sums do not
+// depend on them.
+constexpr std::size_t kBodyBlock = 64;
 // Pairs per block of the contact loop's split over the threads (see solver/core/partition.hpp).
 constexpr std::size_t kPairBlock = 512;
 // Modelled costs for those splits, in units of a listed pair or contact entry that touches
