@@ -2,7 +2,7 @@
 // library's ballast stones, sieve sizes uniform in 31.5-50 mm), settled in a box of six walls,
 // Hertz-Mindlin (G = 28 GPa, nu = 0.25, mu = 0.5), density 2960, gravity, timed at a fixed step.
 //
-//   bench_clumps prepare OUT.json [--n 1500] [--seed 1] [--settle 2.0]
+//   bench_clumps prepare OUT.json [--n 1500] [--seed 1] [--settle 6]
 //       places the clumps with random orientations on a lattice in a box 1.2 x 1.4 m (walls at 0
 //       and the box size), lets them fall and settle (g = 9.81, local damping 0.7, automatic step)
 //       until they rest in contact (mean force ratio and largest speed below 2e-3) or for
@@ -51,7 +51,8 @@ using boxdem::Quat;
 using boxdem::Vec3;
 using nlohmann::json;
 
-// A wide, low box: five layers of the lattice hold 1,500 clumps, so they settle after a short fall.
+// A wide, low box: eight layers of the lattice (top 0.72 m) hold 1,500 clumps, and the bed they
+// fall into is about 0.15 m deep; it keeps creeping for seconds of simulated time (see prepare).
 constexpr double kBoxX = 1.2, kBoxY = 1.4, kBoxZ = 1.0;
 constexpr double kDensity = 2960.0;
 
@@ -272,17 +273,16 @@ int lammps(const std::string& path, const std::string& dir) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::cerr
-        << "usage: bench_clumps prepare OUT.json [--n N] [--seed S] [--settle SECONDS (2.0)]\n"
-           "       bench_clumps run SCENE.json [--steps N] [--warmup N] [--threads T] "
-           "[--dt S]\n"
-           "       bench_clumps lammps SCENE.json DIR\n";
+    std::cerr << "usage: bench_clumps prepare OUT.json [--n N] [--seed S] [--settle SECONDS (6)]\n"
+                 "       bench_clumps run SCENE.json [--steps N] [--warmup N] [--threads T] "
+                 "[--dt S]\n"
+                 "       bench_clumps lammps SCENE.json DIR\n";
     return 2;
   }
   const std::string mode = argv[1], path = argv[2];
   if (mode == "lammps") return argc > 3 ? lammps(path, argv[3]) : 2;
   int n = 1500, steps = 1000, warmup = 100, threads = 0;
-  double settle_s = 2.0, dt = 5e-6;
+  double settle_s = 6.0, dt = 5e-6;
   std::uint64_t seed = 1;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string k = argv[i];

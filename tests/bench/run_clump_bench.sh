@@ -3,11 +3,13 @@
 #
 #   tests/bench/run_clump_bench.sh [BUILD_DIR]     (default build-perf; env: REPEATS=3, STEPS=1000,
 #                                                  N=1500, WORK=/tmp/boxdem_clump_bench,
-#                                                  SETTLE=2.0)
+#                                                  SETTLE=6)
 #
 # One packing of ~1,500 clumps of 41 pebbles (bench_clumps prepare: bubble-pack templates of the
 # library's eight ballast stones, sieve sizes 31.5-50 mm, settled once by boxdem until the clumps
-# rest in contact, or for at most SETTLE simulated seconds) is written as a
+# rest in contact, or for at most SETTLE simulated seconds: 6 s, about 13 min on one thread,
+# leaves 4,665 pebble contacts, a mean force ratio of 4.5e-2 and a largest speed of 0.2 m/s, the
+# wide bed still creeping; 2 s left 2,900 contacts and a ratio of 0.58) is written as a
 # scene file; the same bodies (pebble positions and radii, mass, centre of mass, inertia tensor)
 # go to LAMMPS as a data file and a rigid/small infile. Each repeat runs, interleaved, boxdem on
 # 1 and 2 threads and LAMMPS on 1 and 2 MPI processes; figures are medians of clump-steps per
@@ -63,7 +65,7 @@ if ! command -v lmp > /dev/null; then
     { echo "could not install lammps (see $WORK/apt.log)"; exit 2; }
 fi
 
-SETTLE=${SETTLE:-2.0}
+SETTLE=${SETTLE:-6}
 # Named by the settling time, so that a packing settled for less is never timed by mistake.
 SCENE=$WORK/clumps_${N}_settle$SETTLE.json
 if [ ! -s "$SCENE" ]; then
