@@ -18,6 +18,7 @@
 #include "service/data_dir.hpp"
 #include "service/store/sqlite.hpp"
 #include "solver/core/error.hpp"
+#include "solver/core/fnv.hpp"
 #include "solver/spec/json_schema.hpp"
 
 namespace boxdem::service::api {
@@ -98,13 +99,10 @@ bool nesting_within(const std::string& text, int max_depth) {
 }
 
 std::string etag_of(const std::string& body) {
-  uint64_t h = 1469598103934665603ull;  // FNV-1a: cheap, and only equality matters here
-  for (unsigned char ch : body) {
-    h ^= ch;
-    h *= 1099511628211ull;
-  }
+  Fnv1a h;
+  h.add_bytes(body.data(), body.size());
   char buf[24];
-  std::snprintf(buf, sizeof buf, "\"%016llx\"", static_cast<unsigned long long>(h));
+  std::snprintf(buf, sizeof buf, "\"%016llx\"", static_cast<unsigned long long>(h.value()));
   return buf;
 }
 

@@ -16,6 +16,7 @@
 #include <unordered_set>
 
 #include "solver/core/error.hpp"
+#include "solver/core/fnv.hpp"
 #include "solver/core/json_difference.hpp"
 #include "solver/core/version.hpp"
 #include "solver/geometry/shapes.hpp"
@@ -372,24 +373,8 @@ constexpr std::uint32_t kPrepareStateVersion = 1;
 
 // FNV-1a over the bodies and pebbles as created: the particles made, and where they were put.
 // (Not over World::save_state, whose settings structs carry padding bytes of no set value.)
-class CreationHash {
- public:
-  template <class T>
-  void add(const std::vector<T>& v) {
-    const auto* p = reinterpret_cast<const unsigned char*>(v.data());
-    for (std::size_t i = 0; i < v.size() * sizeof(T); ++i) {
-      h_ ^= p[i];
-      h_ *= 1099511628211ull;
-    }
-  }
-  std::uint64_t value() const { return h_; }
-
- private:
-  std::uint64_t h_ = 1469598103934665603ull;
-};
-
 std::uint64_t creation_hash(const World& w) {
-  CreationHash h;
+  Fnv1a h;
   const Bodies& b = w.bodies();
   h.add(b.x);
   h.add(b.q);
