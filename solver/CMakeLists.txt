@@ -25,6 +25,12 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(model/world.cpp PROPERTIES COMPILE_OPTIONS
     "--param=large-function-growth=1000;--param=inline-unit-growth=200")
 endif()
-# The batched pad-bond kernel needs sqrt without errno to vectorise; errno is all the flag drops
+# The batched kernels need sqrt without errno to vectorise; errno is all the flag drops
 # (the results are the same IEEE square roots).
 set_source_files_properties(laws/bond_batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+# The Hertz lanes choose between both sides of the law's branches (compares and a division), and
+# GCC if-converts them only when it may assume that no floating-point operation traps (none is
+# enabled here). Neither flag allows a transformation that changes a value: the tests compare the
+# lanes with the one-pair law bit for bit.
+set_source_files_properties(laws/hertz_batch.cpp PROPERTIES COMPILE_OPTIONS
+  "-fno-math-errno;-fno-trapping-math")

@@ -6,44 +6,11 @@
 #include <algorithm>
 #include <cmath>
 
+#include "solver/laws/lane_vec.hpp"
+
 namespace boxdem::laws {
 
-namespace {
-
-struct V {
-  double x, y, z;
-};
-inline V operator+(V a, V b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-inline V operator-(V a, V b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-inline V operator-(V a) {
-  return {-a.x, -a.y, -a.z};
-}
-inline V operator*(V a, double s) {
-  return {a.x * s, a.y * s, a.z * s};
-}
-inline V operator*(double s, V a) {
-  return {s * a.x, s * a.y, s * a.z};
-}
-inline double dot(V a, V b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-inline V cross(V a, V b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-inline V load(const double (&v)[3][kBondBatch], int l) {
-  return {v[0][l], v[1][l], v[2][l]};
-}
-inline void store(double (&v)[3][kBondBatch], int l, V a) {
-  v[0][l] = a.x;
-  v[1][l] = a.y;
-  v[2][l] = a.z;
-}
-
-}  // namespace
+using namespace lanes;
 
 namespace {
 

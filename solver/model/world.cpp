@@ -11,6 +11,7 @@
 #include "solver/dynamics/rotation.hpp"
 #include "solver/dynamics/stability.hpp"
 #include "solver/laws/bond_batch.hpp"
+#include "solver/laws/hertz_batch.hpp"
 
 namespace boxdem {
 
@@ -1060,6 +1061,38 @@ void World::compute_pebble_contacts() {
   // layers of a stack first), so halves of the list are far from equal work (in the 20k-sphere
   // benchmark one thread did 85 % of this loop). The threads split it by the touching pairs of
   // the last step, and each block counts its own for the next.
+  //
+  // Touching Hertz pairs of hz_mode 0 (all the ballast's) go through the batched law in lanes of
+  // kPairBatch (hertz_batch.hpp), which gives the values of the one-pair path below.
+  laws::HertzPairBatch batch;
+  std::uint32_t batch_pair[laws::kPairBatch];
+  const auto flush = [&] {
+    laws::hertz_pair_batch_step(batch, dt);
+    for (int l = 0; l < batch.n; ++l) {
+      const std::uint32_t k = batch_pair[l];
+      pairs_.active[k] = 1;
+      pairs_.shear[k] = Vec3(batch.shear[0][l], batch.shear[1][l], batch.shear[2][l]);
+      pairs_.fn[k] = batch.fn[l];
+      pairs_.force[k] = Vec3(batch.force[0][l], batch.force[1][l], batch.force[2][l]);
+      pairs_.point[k] = Vec3(batch.point[0][l], batch.point[1][l], batch.point[2][l]);
+      pairs_.stiffness[k] = batch.stiffness[l];
+      pairs_.overlap[k] = batch.overlap[l];
+      pairs_.slip[k] = batch.slip[l];
+    }
+    batch.n = 0;
+  };
+  const auto put = [](double(&lane)[3][laws::kPairBatch], int l, const Vec3& v) {
+    lane[0][l] = v.x();
+    lane[1][l] = v.y();
+    lane[2][l] = v.z();
+  };
+  const auto clear_pair = [this](std::size_t k) {
+    pairs_.active[k] = 0;
+    pairs_.shear[k].setZero();
+    pairs_.fn[k] = 0.0;
+    pairs_.stiffness[k] = 0.0;
+    pairs_.slip[k] = 0.0;
+  };
   const IndexRange mine = my_blocks(pair_split_);
   for (std::size_t blk = mine.begin; blk < mine.end; ++blk) {
     const double start = omp_get_wtime();
@@ -1072,17 +1105,35 @@ void World::compute_pebble_contacts() {
       // The pair's law only once it touches: most listed pairs do not, and the two materials and
       // the table entry were three more scattered loads for each of them.
       // Written as "not apart" so that a NaN distance still reaches the law, as it always did.
+      // (Listing the touching pairs first without a branch, then running them, was slower: 0.94x
+      // on the sphere benchmark, although this branch is close to a coin toss.)
       const PairModel* model = !(dist2 >= rsum * rsum) ? &table_.get(pm[i], pm[j]) : nullptr;
       if (model == nullptr || model->model == ContactModel::kNone) {
         // Most candidate pairs touch nothing and stay that way: a pair already inactive holds
         // zeros (see PairStore::active), and writing them again would dirty five cache lines.
-        if (pairs_.active[k]) {
-          pairs_.active[k] = 0;
-          pairs_.shear[k].setZero();
-          pairs_.fn[k] = 0.0;
-          pairs_.stiffness[k] = 0.0;
-          pairs_.slip[k] = 0.0;
-        }
+        if (pairs_.active[k]) clear_pair(k);
+        continue;
+      }
+      if (model->model == ContactModel::kHertz && model->hertz.hz_mode == 0) {
+        const int l = batch.n++;
+        const std::uint32_t bi = pbody[i], bj = pbody[j];
+        put(batch.xa, l, px[i]);
+        put(batch.xb, l, px[j]);
+        batch.ra[l] = pr[i];
+        batch.rb[l] = pr[j];
+        put(batch.com_a, l, bx[bi]);
+        put(batch.com_b, l, bx[bj]);
+        put(batch.va, l, bv[bi]);
+        put(batch.vb, l, bv[bj]);
+        put(batch.wa, l, bw[bi]);
+        put(batch.wb, l, bw[bj]);
+        batch.e_star[l] = model->hertz.e_star_Pa;
+        batch.g_star[l] = model->hertz.g_star_Pa;
+        batch.friction[l] = model->hertz.friction;
+        put(batch.shear, l, pairs_.shear[k]);
+        batch_pair[l] = static_cast<std::uint32_t>(k);
+        if (batch.n == laws::kPairBatch) flush();
+        ++touching;
         continue;
       }
       const double dist = std::sqrt(dist2);
@@ -1112,6 +1163,7 @@ void World::compute_pebble_contacts() {
       pairs_.slip[k] = u.slip_energy;
       ++touching;
     }
+    if (batch.n > 0) flush();
     pair_block_touching_[blk] = touching;
     pair_split_.record(blk, omp_get_wtime() - start);
   }

@@ -1,0 +1,202 @@
+// The batched Hertz-Mindlin pair kernel (solver/laws/hertz_batch.hpp) against the one-pair law it
+// stands for: on random touching pairs (unequal radii, moving, spinning, a stored shear force a
+// little off the current plane, some sticking and some sliding) every output equals, bit for bit,
+// what hertz_mindlin gives with the engine's set-up of the pair; so do the law's corner cases (no
+// history, a history along the normal, no shear modulus); and a batch shorter than the lane
+// count leaves the unused lanes alone.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cstdint>
+#include <random>
+
+#include "solver/laws/hertz_batch.hpp"
+#include "solver/laws/hertz_mindlin.hpp"
+
+namespace boxdem::laws {
+namespace {
+
+constexpr double kDt = 2.5e-6;
+
+struct Pair {
+  Vec3 xa, xb, com_a, com_b, va, vb, wa, wb, shear;
+  double ra = 0.0, rb = 0.0;
+  HertzParams hz;
+};
+
+struct OnePair {
+  double fn = 0.0, stiffness = 0.0, overlap = 0.0, slip = 0.0;
+  Vec3 shear, force, point;
+};
+
+// What World::compute_pebble_contacts does for a touching Hertz pair, one pair at a time.
+OnePair one_pair(const Pair& p) {
+  const Vec3 d = p.xb - p.xa;
+  const double rsum = p.ra + p.rb;
+  const double dist = std::sqrt(d.squaredNorm());
+  const Vec3 nrm = d / dist;
+  const double overlap = rsum - dist;
+  const Vec3 c = p.xa + nrm * (p.ra - 0.5 * overlap);
+  const Vec3 vi = p.va + p.wa.cross(c - p.com_a);
+  const Vec3 vj = p.vb + p.wb.cross(c - p.com_b);
+  const Vec3 vrel = vj - vi;
+  const Vec3 du = (vrel - nrm * nrm.dot(vrel)) * kDt;
+  const double r_eff = p.ra * p.rb / rsum;
+  const ContactUpdate u = hertz_mindlin(p.hz, overlap, r_eff, nrm, du, p.shear, 0.0);
+  OnePair o;
+  o.fn = u.normal_force;
+  o.shear = u.shear_force;
+  o.force = u.shear_force - u.normal_force * nrm;
+  o.point = c;
+  o.stiffness = u.normal_stiffness + u.shear_stiffness;
+  o.overlap = overlap;
+  o.slip = u.slip_energy;
+  return o;
+}
+
+Vec3 random_unit(std::mt19937_64& rng) {
+  std::normal_distribution<double> g;
+  return Vec3(g(rng), g(rng), g(rng)).normalized();
+}
+
+HertzParams ballast() {
+  ElasticMaterial m;
+  m.shear_modulus_Pa = 28e9;  // the paper's ballast
+  m.poisson = 0.25;
+  return hertz_params(m, m, 0.5);
+}
+
+// A touching pair; `shear_scale` sizes the stored shear force against mu F_n (above 1 it slides).
+Pair random_pair(std::mt19937_64& rng, double shear_scale) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0), r(4e-3, 20e-3);
+  Pair p;
+  p.hz = ballast();
+  p.ra = r(rng);
+  p.rb = r(rng);
+  const Vec3 n = random_unit(rng);
+  p.xa = Vec3(u(rng), u(rng), u(rng)) * 0.2;
+  const double overlap = 1e-5 * (1.0 + u(rng));  // 0 to 20 um, as the loaded ballast's
+  p.xb = p.xa + n * (p.ra + p.rb - overlap);
+  p.com_a = p.xa + Vec3(u(rng), u(rng), u(rng)) * 0.02;  // pebbles off their clumps' centres
+  p.com_b = p.xb + Vec3(u(rng), u(rng), u(rng)) * 0.02;
+  p.va = Vec3(u(rng), u(rng), u(rng)) * 0.1;
+  p.vb = Vec3(u(rng), u(rng), u(rng)) * 0.1;
+  p.wa = Vec3(u(rng), u(rng), u(rng)) * 5.0;
+  p.wb = Vec3(u(rng), u(rng), u(rng)) * 5.0;
+  // Stored across the plane of a step ago, turned by up to ~1e-3 rad.
+  const Vec3 stored = (n + random_unit(rng) * 1e-3).normalized();
+  const Vec3 v = random_unit(rng);
+  const double rsum = p.ra + p.rb, r_eff = p.ra * p.rb / rsum;
+  const double fn = (4.0 / 3.0) * p.hz.e_star_Pa * std::sqrt(r_eff * overlap) * overlap;
+  p.shear = (v - stored * stored.dot(v)).normalized() * (shear_scale * p.hz.friction * fn);
+  return p;
+}
+
+void put(double (&v)[3][kPairBatch], int l, const Vec3& x) {
+  for (int k = 0; k < 3; ++k) v[k][l] = x[k];
+}
+Vec3 get(const double (&v)[3][kPairBatch], int l) {
+  return Vec3(v[0][l], v[1][l], v[2][l]);
+}
+
+void load(HertzPairBatch& b, int l, const Pair& p) {
+  put(b.xa, l, p.xa);
+  put(b.xb, l, p.xb);
+  b.ra[l] = p.ra;
+  b.rb[l] = p.rb;
+  put(b.com_a, l, p.com_a);
+  put(b.com_b, l, p.com_b);
+  put(b.va, l, p.va);
+  put(b.vb, l, p.vb);
+  put(b.wa, l, p.wa);
+  put(b.wb, l, p.wb);
+  b.e_star[l] = p.hz.e_star_Pa;
+  b.g_star[l] = p.hz.g_star_Pa;
+  b.friction[l] = p.hz.friction;
+  put(b.shear, l, p.shear);
+}
+
+std::uint64_t bits(double v) {
+  return std::bit_cast<std::uint64_t>(v);
+}
+
+void expect_bits(double batch, double one, const char* what, int lane) {
+  EXPECT_EQ(bits(batch), bits(one)) << what << " lane " << lane << ": " << batch << " vs " << one;
+}
+void expect_bits(const Vec3& batch, const Vec3& one, const char* what, int lane) {
+  for (int k = 0; k < 3; ++k) expect_bits(batch[k], one[k], what, lane);
+}
+
+void expect_lane_matches(const HertzPairBatch& b, int l, const Pair& p) {
+  const OnePair o = one_pair(p);
+  expect_bits(b.fn[l], o.fn, "normal force", l);
+  expect_bits(get(b.shear, l), o.shear, "shear force", l);
+  expect_bits(get(b.force, l), o.force, "force", l);
+  expect_bits(get(b.point, l), o.point, "contact point", l);
+  expect_bits(b.stiffness[l], o.stiffness, "stiffness", l);
+  expect_bits(b.overlap[l], o.overlap, "overlap", l);
+  expect_bits(b.slip[l], o.slip, "slip energy", l);
+}
+
+TEST(HertzBatch, MatchesTheOnePairLawBitForBitOnRandomPairs) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> scale(0.0, 2.0);
+  int sliding = 0, sticking = 0;
+  for (int round = 0; round < 100; ++round) {
+    HertzPairBatch b;
+    b.n = kPairBatch;
+    Pair pairs[kPairBatch];
+    for (int l = 0; l < kPairBatch; ++l) {
+      pairs[l] = random_pair(rng, scale(rng));
+      load(b, l, pairs[l]);
+    }
+    hertz_pair_batch_step(b, kDt);
+    for (int l = 0; l < kPairBatch; ++l) {
+      expect_lane_matches(b, l, pairs[l]);
+      (b.slip[l] > 0.0 ? sliding : sticking) += 1;
+    }
+  }
+  // Both sides of the Coulomb cap were exercised.
+  EXPECT_GT(sliding, 100);
+  EXPECT_GT(sticking, 100);
+}
+
+TEST(HertzBatch, MatchesTheOnePairLawInItsCornerCases) {
+  std::mt19937_64 rng(12);
+  HertzPairBatch b;
+  b.n = 4;
+  Pair pairs[4];
+  for (auto& p : pairs) p = random_pair(rng, 0.5);
+  pairs[0].shear = Vec3::Zero();  // a new contact: no history to turn
+  // A history along the current normal has no part in the plane: it is dropped. (Exactly along
+  // it, here the z axis; off it by rounding, the law scales the rounding up to the old size.)
+  pairs[1].xb = pairs[1].xa + Vec3(0.0, 0.0, pairs[1].ra + pairs[1].rb - 1e-5);
+  pairs[1].shear = Vec3(0.0, 0.0, 3.0);
+  pairs[1].va = pairs[1].vb = pairs[1].wa = pairs[1].wb = Vec3::Zero();  // and no new increment
+  pairs[2].hz.g_star_Pa = 0.0;           // no shear spring: the slip energy is not divided by zero
+  pairs[2].shear = Vec3(1e3, 2e3, 3e3);  // and sliding, far above mu F_n
+  pairs[3].va = pairs[3].vb = pairs[3].wa = pairs[3].wb = Vec3::Zero();  // at rest
+  for (int l = 0; l < 4; ++l) load(b, l, pairs[l]);
+  hertz_pair_batch_step(b, kDt);
+  for (int l = 0; l < 4; ++l) expect_lane_matches(b, l, pairs[l]);
+  EXPECT_EQ(get(b.shear, 1), Vec3::Zero());
+  EXPECT_EQ(b.slip[2], 0.0);
+}
+
+TEST(HertzBatch, LeavesTheUnusedLanesAlone) {
+  std::mt19937_64 rng(13);
+  HertzPairBatch b;
+  for (int l = 0; l < kPairBatch; ++l) load(b, l, random_pair(rng, 0.5));
+  for (int l = 0; l < kPairBatch; ++l) b.fn[l] = b.slip[l] = -1.0;
+  b.n = 3;
+  hertz_pair_batch_step(b, kDt);
+  for (int l = 0; l < kPairBatch; ++l) {
+    EXPECT_EQ(b.fn[l] > 0.0, l < 3) << l;
+    if (l >= 3) {
+      EXPECT_EQ(b.slip[l], -1.0) << l;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace boxdem::laws
