@@ -3,7 +3,7 @@
 // four or five divisions per pair, on scalar instructions: the pair loop was 53 % of a sphere
 // step (20k-sphere benchmark, 1 thread, perf). Here the same arithmetic runs on lanes of
 // kPairBatch pairs, component by component, which the compiler turns into packed instructions
-// across pairs (two lanes an instruction on the baseline, four with AVX2).
+// across pairs (two lanes an instruction on the baseline, four with AVX2, eight with AVX-512).
 //
 // The result is World::compute_pebble_contacts' set-up of the pair followed by hertz_mindlin's,
 // in the same order of operations, so it gives the same values; the tests check it against them

@@ -1,7 +1,9 @@
 // Three-vectors of plain doubles for the batched kernels (bond_batch.cpp, hertz_batch.cpp), and
 // their loads from and stores to component-major lanes (v[axis][lane]). Each operation is written
-// in the order Eigen evaluates the same expression on a 3-vector (sums left to right), so that a
-// batched kernel gives the one-pair path's bits.
+// in the order Eigen evaluates the same expression on a 3-vector, so that a batched kernel gives
+// the one-pair path's bits. For sums that order is (x + y) + z because Eigen vectorises a
+// Vector3d's reduction in one packet of two plus the last element (Redux.h); built with
+// EIGEN_DONT_VECTORIZE it would be x + (y + z), and the batch tests would say so.
 #pragma once
 
 namespace boxdem::laws::lanes {

@@ -2,12 +2,14 @@
 // stands for: on random touching pairs (unequal radii, moving, spinning, a stored shear force a
 // little off the current plane, some sticking and some sliding) every output equals, bit for bit,
 // what hertz_mindlin gives with the engine's set-up of the pair; so do the law's corner cases (no
-// history, a history along the normal, no shear modulus); and a batch shorter than the lane
-// count leaves the unused lanes alone.
+// history, a history along the normal or too small to square, no shear modulus, no normal); and a
+// batch shorter than the lane count leaves the unused lanes alone.
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 
 #include "solver/laws/hertz_batch.hpp"
@@ -120,7 +122,10 @@ std::uint64_t bits(double v) {
   return std::bit_cast<std::uint64_t>(v);
 }
 
+// The same bits; a NaN matches a NaN (which NaN x86 returns when two meet depends on the
+// operands' order, which the compiler may choose differently for packed and scalar code).
 void expect_bits(double batch, double one, const char* what, int lane) {
+  if (std::isnan(batch) && std::isnan(one)) return;
   EXPECT_EQ(bits(batch), bits(one)) << what << " lane " << lane << ": " << batch << " vs " << one;
 }
 void expect_bits(const Vec3& batch, const Vec3& one, const char* what, int lane) {
@@ -164,38 +169,65 @@ TEST(HertzBatch, MatchesTheOnePairLawBitForBitOnRandomPairs) {
 TEST(HertzBatch, MatchesTheOnePairLawInItsCornerCases) {
   std::mt19937_64 rng(12);
   HertzPairBatch b;
-  b.n = 4;
-  Pair pairs[4];
+  b.n = kPairBatch;
+  Pair pairs[kPairBatch];
   for (auto& p : pairs) p = random_pair(rng, 0.5);
+  const auto at_rest = [](Pair& p) { p.va = p.vb = p.wa = p.wb = Vec3::Zero(); };
   pairs[0].shear = Vec3::Zero();  // a new contact: no history to turn
   // A history along the current normal has no part in the plane: it is dropped. (Exactly along
   // it, here the z axis; off it by rounding, the law scales the rounding up to the old size.)
   pairs[1].xb = pairs[1].xa + Vec3(0.0, 0.0, pairs[1].ra + pairs[1].rb - 1e-5);
-  pairs[1].shear = Vec3(0.0, 0.0, 3.0);
-  pairs[1].va = pairs[1].vb = pairs[1].wa = pairs[1].wb = Vec3::Zero();  // and no new increment
+  pairs[1].shear = Vec3(-0.0, -0.0, 3.0);
+  at_rest(pairs[1]);                     // and no new increment
   pairs[2].hz.g_star_Pa = 0.0;           // no shear spring: the slip energy is not divided by zero
   pairs[2].shear = Vec3(1e3, 2e3, 3e3);  // and sliding, far above mu F_n
-  pairs[3].va = pairs[3].vb = pairs[3].wa = pairs[3].wb = Vec3::Zero();  // at rest
-  for (int l = 0; l < 4; ++l) load(b, l, pairs[l]);
+  at_rest(pairs[3]);
+  // A history so small that its square underflows is kept as it is, not turned (mag2 == 0).
+  pairs[4].shear = Vec3(1e-170, 0.0, 0.0);
+  at_rest(pairs[4]);
+  // No force to share and no history: the cap's "nothing to cap" side decides (t2 == 0), since
+  // a limit of NaN compares false.
+  pairs[5].hz.friction = std::numeric_limits<double>::quiet_NaN();
+  pairs[5].shear = Vec3::Zero();
+  at_rest(pairs[5]);
+  // Coincident centres and a NaN position: no normal; NaN comes out where the law gives it.
+  pairs[6].xb = pairs[6].xa;
+  pairs[7].xb.x() = std::numeric_limits<double>::quiet_NaN();
+  for (int l = 0; l < kPairBatch; ++l) load(b, l, pairs[l]);
   hertz_pair_batch_step(b, kDt);
-  for (int l = 0; l < 4; ++l) expect_lane_matches(b, l, pairs[l]);
+  for (int l = 0; l < kPairBatch; ++l) expect_lane_matches(b, l, pairs[l]);
   EXPECT_EQ(get(b.shear, 1), Vec3::Zero());
   EXPECT_EQ(b.slip[2], 0.0);
+  EXPECT_EQ(b.shear[0][4], 1e-170);
+  EXPECT_EQ(get(b.shear, 5), Vec3::Zero());
+  EXPECT_TRUE(std::isnan(b.fn[6]) || std::isnan(b.force[0][6]));
+  EXPECT_TRUE(std::isnan(b.force[0][7]));
 }
 
 TEST(HertzBatch, LeavesTheUnusedLanesAlone) {
   std::mt19937_64 rng(13);
   HertzPairBatch b;
   for (int l = 0; l < kPairBatch; ++l) load(b, l, random_pair(rng, 0.5));
-  for (int l = 0; l < kPairBatch; ++l) b.fn[l] = b.slip[l] = -1.0;
+  constexpr double kUntouched = -1.0;
+  for (int l = 0; l < kPairBatch; ++l) {
+    b.fn[l] = b.stiffness[l] = b.overlap[l] = b.slip[l] = kUntouched;
+    put(b.force, l, Vec3::Constant(kUntouched));
+    put(b.point, l, Vec3::Constant(kUntouched));
+  }
+  const Vec3 shear_5 = get(b.shear, 5);
   b.n = 3;
   hertz_pair_batch_step(b, kDt);
   for (int l = 0; l < kPairBatch; ++l) {
-    EXPECT_EQ(b.fn[l] > 0.0, l < 3) << l;
-    if (l >= 3) {
-      EXPECT_EQ(b.slip[l], -1.0) << l;
-    }
+    const bool used = l < 3;
+    EXPECT_EQ(b.fn[l] > 0.0, used) << l;
+    if (used) continue;
+    EXPECT_EQ(b.stiffness[l], kUntouched) << l;
+    EXPECT_EQ(b.overlap[l], kUntouched) << l;
+    EXPECT_EQ(b.slip[l], kUntouched) << l;
+    EXPECT_EQ(get(b.force, l), Vec3::Constant(kUntouched)) << l;
+    EXPECT_EQ(get(b.point, l), Vec3::Constant(kUntouched)) << l;
   }
+  EXPECT_EQ(get(b.shear, 5), shear_5);
 }
 
 }  // namespace
