@@ -18,12 +18,7 @@ inline V select(bool keep_first, V a, V b) {
   return {keep_first ? a.x : b.x, keep_first ? a.y : b.y, keep_first ? a.z : b.z};
 }
 
-}  // namespace
-
-// Three builds of the same source, chosen at load time by the CPU: the baseline (SSE2, two lanes
-// an instruction), AVX2 (four) and AVX-512 (eight; 1.02x over AVX2 on the sphere benchmark).
-__attribute__((target_clones("avx512f", "avx2", "default"))) void hertz_pair_batch_step(
-    HertzPairBatch& __restrict b, double dt_s) {
+__attribute__((always_inline)) inline void step_lanes(HertzPairBatch& __restrict b, double dt_s) {
   const int n = b.n;
   for (int l = 0; l < n; ++l) {
     // compute_pebble_contacts
@@ -73,6 +68,51 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void hertz_pair_bat
     b.overlap[l] = overlap;
     b.slip[l] = sticks ? 0.0 : slip;
   }
+}
+
+// Three builds of the same source: the baseline (SSE2, two lanes an instruction), AVX2 (four)
+// and AVX-512 (eight; 1.02x over AVX2 on the sphere benchmark). Named rather than target_clones,
+// so that a test can run each one the CPU has.
+__attribute__((target("avx512f"))) void step_avx512(HertzPairBatch& __restrict b, double dt_s) {
+  step_lanes(b, dt_s);
+}
+__attribute__((target("avx2"))) void step_avx2(HertzPairBatch& __restrict b, double dt_s) {
+  step_lanes(b, dt_s);
+}
+void step_baseline(HertzPairBatch& __restrict b, double dt_s) {
+  step_lanes(b, dt_s);
+}
+
+BatchIsa best_isa() {
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return BatchIsa::kAvx512;
+  if (__builtin_cpu_supports("avx2")) return BatchIsa::kAvx2;
+  return BatchIsa::kBaseline;
+}
+
+}  // namespace
+
+bool batch_isa_supported(BatchIsa isa) {
+  return static_cast<int>(isa) <= static_cast<int>(best_isa());
+}
+
+void hertz_pair_batch_step(HertzPairBatch& b, double dt_s, BatchIsa isa) {
+  switch (isa) {
+    case BatchIsa::kAvx512:
+      step_avx512(b, dt_s);
+      return;
+    case BatchIsa::kAvx2:
+      step_avx2(b, dt_s);
+      return;
+    case BatchIsa::kBaseline:
+      step_baseline(b, dt_s);
+      return;
+  }
+}
+
+void hertz_pair_batch_step(HertzPairBatch& b, double dt_s) {
+  static const BatchIsa best = best_isa();  // set once; the CPU does not change under a run
+  hertz_pair_batch_step(b, dt_s, best);
 }
 
 }  // namespace boxdem::laws

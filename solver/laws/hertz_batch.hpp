@@ -34,7 +34,13 @@ struct HertzPairBatch {
 };
 
 // One step of lanes 0 .. b.n-1 with time step dt_s (the interval of the shear increment). Every
-// lane must be a touching pair: not apart (its distance below the radii's sum, or NaN).
+// lane must be a touching pair: not apart (its distance below the radii's sum, or NaN). Runs the
+// widest build of the kernel that the CPU supports.
 void hertz_pair_batch_step(HertzPairBatch& b, double dt_s);
+
+// The kernel's builds, narrowest first. The tests run each one the CPU supports.
+enum class BatchIsa { kBaseline = 0, kAvx2 = 1, kAvx512 = 2 };
+bool batch_isa_supported(BatchIsa isa);
+void hertz_pair_batch_step(HertzPairBatch& b, double dt_s, BatchIsa isa);
 
 }  // namespace boxdem::laws

@@ -9,8 +9,10 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "solver/laws/hertz_batch.hpp"
 #include "solver/laws/hertz_mindlin.hpp"
@@ -143,6 +145,25 @@ void expect_lane_matches(const HertzPairBatch& b, int l, const Pair& p) {
   expect_bits(b.slip[l], o.slip, "slip energy", l);
 }
 
+// Each build of the kernel that this CPU can run (the default entry point runs the widest).
+std::vector<BatchIsa> runnable_isas() {
+  std::vector<BatchIsa> out;
+  for (BatchIsa isa : {BatchIsa::kBaseline, BatchIsa::kAvx2, BatchIsa::kAvx512})
+    if (batch_isa_supported(isa)) out.push_back(isa);
+  return out;
+}
+
+const char* isa_name(BatchIsa isa) {
+  return isa == BatchIsa::kAvx512 ? "avx512" : isa == BatchIsa::kAvx2 ? "avx2" : "baseline";
+}
+
+TEST(HertzBatch, EveryBuildOfTheKernelThatTheCpuRunsIsTested) {
+  const auto isas = runnable_isas();
+  ASSERT_FALSE(isas.empty());
+  EXPECT_EQ(isas.front(), BatchIsa::kBaseline);
+  for (BatchIsa isa : isas) std::printf("kernel build tested here: %s\n", isa_name(isa));
+}
+
 TEST(HertzBatch, MatchesTheOnePairLawBitForBitOnRandomPairs) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> scale(0.0, 2.0);
@@ -155,7 +176,13 @@ TEST(HertzBatch, MatchesTheOnePairLawBitForBitOnRandomPairs) {
       pairs[l] = random_pair(rng, scale(rng));
       load(b, l, pairs[l]);
     }
-    hertz_pair_batch_step(b, kDt);
+    for (BatchIsa isa : runnable_isas()) {
+      SCOPED_TRACE(isa_name(isa));
+      HertzPairBatch c = b;
+      hertz_pair_batch_step(c, kDt, isa);
+      for (int l = 0; l < kPairBatch; ++l) expect_lane_matches(c, l, pairs[l]);
+    }
+    hertz_pair_batch_step(b, kDt);  // the widest build, as the engine runs it
     for (int l = 0; l < kPairBatch; ++l) {
       expect_lane_matches(b, l, pairs[l]);
       (b.slip[l] > 0.0 ? sliding : sticking) += 1;
@@ -194,6 +221,12 @@ TEST(HertzBatch, MatchesTheOnePairLawInItsCornerCases) {
   pairs[6].xb = pairs[6].xa;
   pairs[7].xb.x() = std::numeric_limits<double>::quiet_NaN();
   for (int l = 0; l < kPairBatch; ++l) load(b, l, pairs[l]);
+  for (BatchIsa isa : runnable_isas()) {
+    SCOPED_TRACE(isa_name(isa));
+    HertzPairBatch c = b;
+    hertz_pair_batch_step(c, kDt, isa);
+    for (int l = 0; l < kPairBatch; ++l) expect_lane_matches(c, l, pairs[l]);
+  }
   hertz_pair_batch_step(b, kDt);
   for (int l = 0; l < kPairBatch; ++l) expect_lane_matches(b, l, pairs[l]);
   EXPECT_EQ(get(b.shear, 1), Vec3::Zero());
