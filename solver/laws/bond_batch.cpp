@@ -88,13 +88,9 @@ __attribute__((always_inline)) inline void step_lanes(PadBondBatch& __restrict b
   }
 }
 
-}  // namespace
-
-// Two builds of the same source: the baseline (SSE2, two lanes an instruction) and AVX2 (four),
-// chosen at load time by the CPU. Neither contracts or reassociates (see bond_batch.hpp). The two
-// structs never overlap; saying so lets the lanes' loads and stores be packed.
-__attribute__((target_clones("avx2", "default"))) void pad_bond_batch_step(
-    PadBondBatch& __restrict b, PadBondLanes& __restrict s, double dt_s) {
+// The two structs never overlap; saying so lets the lanes' loads and stores be packed.
+__attribute__((always_inline)) inline void batch_step(PadBondBatch& __restrict b,
+                                                      PadBondLanes& __restrict s, double dt_s) {
   // Whether any stored normal flipped, from the same arithmetic as the step's (a packed loop of
   // its own, then eight compares).
   for (int l = 0; l < b.n; ++l) {
@@ -110,6 +106,42 @@ __attribute__((target_clones("avx2", "default"))) void pad_bond_batch_step(
   } else {
     step_lanes<false>(b, s, dt_s);
   }
+}
+
+// Builds of the same source for each instruction set (batch_isa.hpp): the baseline (SSE2, two
+// lanes an instruction), AVX2 (four) and AVX-512 (eight). None contracts or reassociates (see
+// bond_batch.hpp).
+__attribute__((target("avx512f"))) void step_avx512(PadBondBatch& __restrict b,
+                                                    PadBondLanes& __restrict s, double dt_s) {
+  batch_step(b, s, dt_s);
+}
+__attribute__((target("avx2"))) void step_avx2(PadBondBatch& __restrict b,
+                                               PadBondLanes& __restrict s, double dt_s) {
+  batch_step(b, s, dt_s);
+}
+void step_baseline(PadBondBatch& __restrict b, PadBondLanes& __restrict s, double dt_s) {
+  batch_step(b, s, dt_s);
+}
+
+}  // namespace
+
+void pad_bond_batch_step(PadBondBatch& b, PadBondLanes& s, double dt_s, BatchIsa isa) {
+  switch (isa) {
+    case BatchIsa::kAvx512:
+      step_avx512(b, s, dt_s);
+      return;
+    case BatchIsa::kAvx2:
+      step_avx2(b, s, dt_s);
+      return;
+    case BatchIsa::kBaseline:
+      step_baseline(b, s, dt_s);
+      return;
+  }
+}
+
+void pad_bond_batch_step(PadBondBatch& b, PadBondLanes& s, double dt_s) {
+  static const BatchIsa best = best_batch_isa();  // set once; the CPU does not change under a run
+  pad_bond_batch_step(b, s, dt_s, best);
 }
 
 }  // namespace boxdem::laws

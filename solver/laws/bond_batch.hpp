@@ -18,6 +18,7 @@
 // pebble to pebble, with a stored normal, no strain energies (the engine takes the one-bond path
 // when it books energies).
 #pragma once
+#include "solver/laws/batch_isa.hpp"
 #include "solver/laws/contact_frame.hpp"
 
 namespace boxdem::laws {
@@ -67,7 +68,9 @@ struct PadBondBatch {
 
 inline constexpr double kPadBatchFlipLimit = kPlaneFlipLimit;  // PlaneCarry's (contact_frame.hpp)
 
-// One step of lanes 0 .. b.n-1 of `s` with time step dt_s.
+// One step of lanes 0 .. b.n-1 of `s` with time step dt_s, on the widest build of the kernel that
+// the CPU supports; or on the named build (batch_isa.hpp), which the CPU must support.
 void pad_bond_batch_step(PadBondBatch& b, PadBondLanes& s, double dt_s);
+void pad_bond_batch_step(PadBondBatch& b, PadBondLanes& s, double dt_s, BatchIsa isa);
 
 }  // namespace boxdem::laws

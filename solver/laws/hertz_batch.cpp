@@ -83,18 +83,7 @@ void step_baseline(HertzPairBatch& __restrict b, double dt_s) {
   step_lanes(b, dt_s);
 }
 
-BatchIsa best_isa() {
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return BatchIsa::kAvx512;
-  if (__builtin_cpu_supports("avx2")) return BatchIsa::kAvx2;
-  return BatchIsa::kBaseline;
-}
-
 }  // namespace
-
-bool batch_isa_supported(BatchIsa isa) {
-  return static_cast<int>(isa) <= static_cast<int>(best_isa());
-}
 
 void hertz_pair_batch_step(HertzPairBatch& b, double dt_s, BatchIsa isa) {
   switch (isa) {
@@ -111,7 +100,7 @@ void hertz_pair_batch_step(HertzPairBatch& b, double dt_s, BatchIsa isa) {
 }
 
 void hertz_pair_batch_step(HertzPairBatch& b, double dt_s) {
-  static const BatchIsa best = best_isa();  // set once; the CPU does not change under a run
+  static const BatchIsa best = best_batch_isa();  // set once; the CPU does not change under a run
   hertz_pair_batch_step(b, dt_s, best);
 }
 

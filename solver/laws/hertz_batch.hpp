@@ -10,6 +10,7 @@
 // on random pairs. Packed and scalar IEEE arithmetic round alike, and contraction is off
 // (CMakeLists.txt), so every instruction set that runs this gives the same bits.
 #pragma once
+#include "solver/laws/batch_isa.hpp"
 
 namespace boxdem::laws {
 
@@ -38,9 +39,7 @@ struct HertzPairBatch {
 // widest build of the kernel that the CPU supports.
 void hertz_pair_batch_step(HertzPairBatch& b, double dt_s);
 
-// The kernel's builds, narrowest first. The tests run each one the CPU supports.
-enum class BatchIsa { kBaseline = 0, kAvx2 = 1, kAvx512 = 2 };
-bool batch_isa_supported(BatchIsa isa);
+// The same with the named build (batch_isa.hpp), which the CPU must support.
 void hertz_pair_batch_step(HertzPairBatch& b, double dt_s, BatchIsa isa);
 
 }  // namespace boxdem::laws

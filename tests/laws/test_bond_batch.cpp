@@ -6,11 +6,14 @@
 // its lane's state left as it was.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <cstring>
 #include <random>
 
 #include "solver/laws/bond_batch.hpp"
 #include "solver/laws/contact_bond.hpp"
 #include "solver/laws/parallel_bond.hpp"
+#include "tests/laws/batch_isas.hpp"
 
 namespace boxdem::laws {
 namespace {
@@ -198,6 +201,42 @@ TEST_F(BondBatch, MatchesTheOneBondLawsOnRandomPairs) {
   // Both sides of the contact bond's kink were exercised.
   EXPECT_GT(compressed, 50);
   EXPECT_GT(stretched, 50);
+}
+
+// Every build of the kernel this CPU runs (batch_isa.hpp) gives the same bytes as the one the
+// engine runs, on random pairs and on a lane whose normal flipped: IEEE rounding makes them agree
+// whenever the source neither contracts nor reassociates.
+TEST_F(BondBatch, EveryBuildGivesTheSameBits) {
+  std::mt19937_64 rng(17);
+  const auto isas = runnable_batch_isas();
+  ASSERT_FALSE(isas.empty());
+  for (BatchIsa isa : isas) std::printf("kernel build tested here: %s\n", batch_isa_name(isa));
+  const auto same_bytes = [](const auto& x, const auto& y, const auto& first) {
+    // From the first array to the end: doubles only, no padding.
+    const auto* px = reinterpret_cast<const unsigned char*>(&x);
+    const auto* py = reinterpret_cast<const unsigned char*>(&y);
+    const std::size_t from = reinterpret_cast<const unsigned char*>(&first) - px;
+    return std::memcmp(px + from, py + from, sizeof(x) - from) == 0;
+  };
+  for (int round = 0; round < 20; ++round) {
+    PadBondBatch b;
+    PadBondLanes s;
+    b.n = kBondBatch;
+    for (int l = 0; l < kBondBatch; ++l) load(b, s, l, random_pair(rng), cp, pp, sec);
+    if (round % 4 == 0) {  // a flipped lane: the selects that keep its state run too
+      for (int k = 0; k < 3; ++k) s.normal[k][round % kBondBatch] *= -1.0;
+    }
+    PadBondBatch b_ref = b;
+    PadBondLanes s_ref = s;
+    pad_bond_batch_step(b_ref, s_ref, kDt);
+    for (BatchIsa isa : isas) {
+      PadBondBatch bi = b;
+      PadBondLanes si = s;
+      pad_bond_batch_step(bi, si, kDt, isa);
+      EXPECT_TRUE(same_bytes(bi, b_ref, bi.xa)) << batch_isa_name(isa) << " round " << round;
+      EXPECT_TRUE(same_bytes(si, s_ref, si.ra)) << batch_isa_name(isa) << " round " << round;
+    }
+  }
 }
 
 TEST_F(BondBatch, AShortBatchLeavesTheUnusedLanesAlone) {

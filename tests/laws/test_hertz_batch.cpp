@@ -16,6 +16,7 @@
 
 #include "solver/laws/hertz_batch.hpp"
 #include "solver/laws/hertz_mindlin.hpp"
+#include "tests/laws/batch_isas.hpp"
 
 namespace boxdem::laws {
 namespace {
@@ -145,23 +146,11 @@ void expect_lane_matches(const HertzPairBatch& b, int l, const Pair& p) {
   expect_bits(b.slip[l], o.slip, "slip energy", l);
 }
 
-// Each build of the kernel that this CPU can run (the default entry point runs the widest).
-std::vector<BatchIsa> runnable_isas() {
-  std::vector<BatchIsa> out;
-  for (BatchIsa isa : {BatchIsa::kBaseline, BatchIsa::kAvx2, BatchIsa::kAvx512})
-    if (batch_isa_supported(isa)) out.push_back(isa);
-  return out;
-}
-
-const char* isa_name(BatchIsa isa) {
-  return isa == BatchIsa::kAvx512 ? "avx512" : isa == BatchIsa::kAvx2 ? "avx2" : "baseline";
-}
-
 TEST(HertzBatch, EveryBuildOfTheKernelThatTheCpuRunsIsTested) {
-  const auto isas = runnable_isas();
+  const auto isas = runnable_batch_isas();
   ASSERT_FALSE(isas.empty());
   EXPECT_EQ(isas.front(), BatchIsa::kBaseline);
-  for (BatchIsa isa : isas) std::printf("kernel build tested here: %s\n", isa_name(isa));
+  for (BatchIsa isa : isas) std::printf("kernel build tested here: %s\n", batch_isa_name(isa));
 }
 
 TEST(HertzBatch, MatchesTheOnePairLawBitForBitOnRandomPairs) {
@@ -176,8 +165,8 @@ TEST(HertzBatch, MatchesTheOnePairLawBitForBitOnRandomPairs) {
       pairs[l] = random_pair(rng, scale(rng));
       load(b, l, pairs[l]);
     }
-    for (BatchIsa isa : runnable_isas()) {
-      SCOPED_TRACE(isa_name(isa));
+    for (BatchIsa isa : runnable_batch_isas()) {
+      SCOPED_TRACE(batch_isa_name(isa));
       HertzPairBatch c = b;
       hertz_pair_batch_step(c, kDt, isa);
       for (int l = 0; l < kPairBatch; ++l) expect_lane_matches(c, l, pairs[l]);
@@ -221,8 +210,8 @@ TEST(HertzBatch, MatchesTheOnePairLawInItsCornerCases) {
   pairs[6].xb = pairs[6].xa;
   pairs[7].xb.x() = std::numeric_limits<double>::quiet_NaN();
   for (int l = 0; l < kPairBatch; ++l) load(b, l, pairs[l]);
-  for (BatchIsa isa : runnable_isas()) {
-    SCOPED_TRACE(isa_name(isa));
+  for (BatchIsa isa : runnable_batch_isas()) {
+    SCOPED_TRACE(batch_isa_name(isa));
     HertzPairBatch c = b;
     hertz_pair_batch_step(c, kDt, isa);
     for (int l = 0; l < kPairBatch; ++l) expect_lane_matches(c, l, pairs[l]);

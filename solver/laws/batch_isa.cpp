@@ -1,0 +1,28 @@
+#include "solver/laws/batch_isa.hpp"
+
+namespace boxdem::laws {
+
+BatchIsa best_batch_isa() {
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return BatchIsa::kAvx512;
+  if (__builtin_cpu_supports("avx2")) return BatchIsa::kAvx2;
+  return BatchIsa::kBaseline;
+}
+
+bool batch_isa_supported(BatchIsa isa) {
+  return static_cast<int>(isa) <= static_cast<int>(best_batch_isa());
+}
+
+const char* batch_isa_name(BatchIsa isa) {
+  switch (isa) {
+    case BatchIsa::kAvx512:
+      return "avx512";
+    case BatchIsa::kAvx2:
+      return "avx2";
+    case BatchIsa::kBaseline:
+      return "baseline";
+  }
+  return "unknown";
+}
+
+}  // namespace boxdem::laws
