@@ -2,11 +2,20 @@
 
 namespace boxdem::laws {
 
-BatchIsa best_batch_isa() {
+namespace {
+
+BatchIsa detect() {
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx512f")) return BatchIsa::kAvx512;
   if (__builtin_cpu_supports("avx2")) return BatchIsa::kAvx2;
   return BatchIsa::kBaseline;
+}
+
+}  // namespace
+
+BatchIsa best_batch_isa() {
+  static const BatchIsa best = detect();  // set once; the CPU does not change under a run
+  return best;
 }
 
 bool batch_isa_supported(BatchIsa isa) {

@@ -140,8 +140,7 @@ void pad_bond_batch_step(PadBondBatch& b, PadBondLanes& s, double dt_s, BatchIsa
 }
 
 void pad_bond_batch_step(PadBondBatch& b, PadBondLanes& s, double dt_s) {
-  static const BatchIsa best = best_batch_isa();  // set once; the CPU does not change under a run
-  pad_bond_batch_step(b, s, dt_s, best);
+  pad_bond_batch_step(b, s, dt_s, best_batch_isa());
 }
 
 }  // namespace boxdem::laws

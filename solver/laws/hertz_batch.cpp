@@ -100,8 +100,7 @@ void hertz_pair_batch_step(HertzPairBatch& b, double dt_s, BatchIsa isa) {
 }
 
 void hertz_pair_batch_step(HertzPairBatch& b, double dt_s) {
-  static const BatchIsa best = best_batch_isa();  // set once; the CPU does not change under a run
-  hertz_pair_batch_step(b, dt_s, best);
+  hertz_pair_batch_step(b, dt_s, best_batch_isa());
 }
 
 }  // namespace boxdem::laws

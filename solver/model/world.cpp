@@ -12,6 +12,7 @@
 #include "solver/dynamics/stability.hpp"
 #include "solver/laws/bond_batch.hpp"
 #include "solver/laws/hertz_batch.hpp"
+#include "solver/laws/lane_io.hpp"
 
 namespace boxdem {
 
@@ -346,17 +347,8 @@ void World::rebuild_bond_batches() {
 
 namespace {
 
-template <int W>
-void put_lane(double (&v)[3][W], int l, const Vec3& x) {
-  v[0][l] = x.x();
-  v[1][l] = x.y();
-  v[2][l] = x.z();
-}
-
-template <int W>
-Vec3 get_lane(const double (&v)[3][W], int l) {
-  return Vec3(v[0][l], v[1][l], v[2][l]);
-}
+using laws::get_lane;
+using laws::put_lane;
 
 // The state words of lane l into a bond's two states (their flags are the bond's own), and back.
 void lane_to_states(const laws::PadBondLanes& s, int l, laws::ContactBondState& cb,
@@ -1071,27 +1063,15 @@ void World::compute_pebble_contacts() {
     for (int l = 0; l < batch.n; ++l) {
       const std::uint32_t k = batch_pair[l];
       pairs_.active[k] = 1;
-      pairs_.shear[k] = Vec3(batch.shear[0][l], batch.shear[1][l], batch.shear[2][l]);
+      pairs_.shear[k] = get_lane(batch.shear, l);
       pairs_.fn[k] = batch.fn[l];
-      pairs_.force[k] = Vec3(batch.force[0][l], batch.force[1][l], batch.force[2][l]);
-      pairs_.point[k] = Vec3(batch.point[0][l], batch.point[1][l], batch.point[2][l]);
+      pairs_.force[k] = get_lane(batch.force, l);
+      pairs_.point[k] = get_lane(batch.point, l);
       pairs_.stiffness[k] = batch.stiffness[l];
       pairs_.overlap[k] = batch.overlap[l];
       pairs_.slip[k] = batch.slip[l];
     }
     batch.n = 0;
-  };
-  const auto put = [](double(&lane)[3][laws::kPairBatch], int l, const Vec3& v) {
-    lane[0][l] = v.x();
-    lane[1][l] = v.y();
-    lane[2][l] = v.z();
-  };
-  const auto clear_pair = [this](std::size_t k) {
-    pairs_.active[k] = 0;
-    pairs_.shear[k].setZero();
-    pairs_.fn[k] = 0.0;
-    pairs_.stiffness[k] = 0.0;
-    pairs_.slip[k] = 0.0;
   };
   const IndexRange mine = my_blocks(pair_split_);
   for (std::size_t blk = mine.begin; blk < mine.end; ++blk) {
@@ -1111,26 +1091,32 @@ void World::compute_pebble_contacts() {
       if (model == nullptr || model->model == ContactModel::kNone) {
         // Most candidate pairs touch nothing and stay that way: a pair already inactive holds
         // zeros (see PairStore::active), and writing them again would dirty five cache lines.
-        if (pairs_.active[k]) clear_pair(k);
+        if (pairs_.active[k]) {
+          pairs_.active[k] = 0;
+          pairs_.shear[k].setZero();
+          pairs_.fn[k] = 0.0;
+          pairs_.stiffness[k] = 0.0;
+          pairs_.slip[k] = 0.0;
+        }
         continue;
       }
       if (model->model == ContactModel::kHertz && model->hertz.hz_mode == 0) {
         const int l = batch.n++;
         const std::uint32_t bi = pbody[i], bj = pbody[j];
-        put(batch.xa, l, px[i]);
-        put(batch.xb, l, px[j]);
+        put_lane(batch.xa, l, px[i]);
+        put_lane(batch.xb, l, px[j]);
         batch.ra[l] = pr[i];
         batch.rb[l] = pr[j];
-        put(batch.com_a, l, bx[bi]);
-        put(batch.com_b, l, bx[bj]);
-        put(batch.va, l, bv[bi]);
-        put(batch.vb, l, bv[bj]);
-        put(batch.wa, l, bw[bi]);
-        put(batch.wb, l, bw[bj]);
+        put_lane(batch.com_a, l, bx[bi]);
+        put_lane(batch.com_b, l, bx[bj]);
+        put_lane(batch.va, l, bv[bi]);
+        put_lane(batch.vb, l, bv[bj]);
+        put_lane(batch.wa, l, bw[bi]);
+        put_lane(batch.wb, l, bw[bj]);
         batch.e_star[l] = model->hertz.e_star_Pa;
         batch.g_star[l] = model->hertz.g_star_Pa;
         batch.friction[l] = model->hertz.friction;
-        put(batch.shear, l, pairs_.shear[k]);
+        put_lane(batch.shear, l, pairs_.shear[k]);
         batch_pair[l] = static_cast<std::uint32_t>(k);
         if (batch.n == laws::kPairBatch) flush();
         ++touching;

@@ -12,6 +12,7 @@
 
 #include "solver/laws/bond_batch.hpp"
 #include "solver/laws/contact_bond.hpp"
+#include "solver/laws/lane_io.hpp"
 #include "solver/laws/parallel_bond.hpp"
 #include "tests/laws/batch_isas.hpp"
 
@@ -116,25 +117,11 @@ OneBond one_bond(const Pair& p, const ContactBondParams& cp, const ParallelBondP
   return o;
 }
 
-void put(double (&v)[3][kBondBatch], int l, const Vec3& x) {
-  for (int k = 0; k < 3; ++k) v[k][l] = x[k];
-}
-Vec3 get(const double (&v)[3][kBondBatch], int l) {
-  return Vec3(v[0][l], v[1][l], v[2][l]);
-}
-
 void load(PadBondBatch& b, PadBondLanes& s, int l, const Pair& p, const ContactBondParams& cp,
           const ParallelBondParams& pp, const ParallelBondSection& sec) {
-  put(b.xa, l, p.xa);
-  put(b.xb, l, p.xb);
+  put_motion(b, l, p);
   s.ra[l] = p.ra;
   s.rb[l] = p.rb;
-  put(b.com_a, l, p.com_a);
-  put(b.com_b, l, p.com_b);
-  put(b.va, l, p.va);
-  put(b.vb, l, p.vb);
-  put(b.wa, l, p.wa);
-  put(b.wb, l, p.wb);
   s.k_linear[l] = cp.linear.kn_N_per_m;
   s.kn_cb[l] = cp.kn_N_per_m;
   s.ks_cb[l] = cp.ks_N_per_m;
@@ -142,12 +129,12 @@ void load(PadBondBatch& b, PadBondLanes& s, int l, const Pair& p, const ContactB
   s.ks_pb[l] = pp.ks_Pa_per_m * sec.area_m2;
   s.k_bend[l] = pp.kn_Pa_per_m * sec.inertia_m4;
   s.k_twist[l] = pp.ks_Pa_per_m * sec.polar_m4;
-  put(s.normal, l, p.cb.normal);
-  put(s.cb_fs, l, p.cb.fs_N);
+  put_lane(s.normal, l, p.cb.normal);
+  put_lane(s.cb_fs, l, p.cb.fs_N);
   s.pb_fn[l] = p.pb.fn_N;
-  put(s.pb_fs, l, p.pb.fs_N);
+  put_lane(s.pb_fs, l, p.pb.fs_N);
   s.pb_mt[l] = p.pb.mt_Nm;
-  put(s.pb_mb, l, p.pb.mb_Nm);
+  put_lane(s.pb_mb, l, p.pb.mb_Nm);
 }
 
 // Equal to a few units in the last place of the vector's size (the kernel follows the one-bond
@@ -183,17 +170,17 @@ TEST_F(BondBatch, MatchesTheOneBondLawsOnRandomPairs) {
       const double overlap = 2 * kR - (pairs[l].xb - pairs[l].xa).norm();
       (overlap >= 0.0 ? compressed : stretched) += 1;
       EXPECT_GT(b.one_plus_c[l], kPadBatchFlipLimit);
-      expect_same(get(s.normal, l), o.cb.normal, "normal", l);
-      expect_same(get(s.normal, l), o.pb.normal, "normal (parallel bond)", l);
-      expect_same(get(s.cb_fs, l), o.cb.fs_N, "contact bond shear", l);
+      expect_same(get_lane(s.normal, l), o.cb.normal, "normal", l);
+      expect_same(get_lane(s.normal, l), o.pb.normal, "normal (parallel bond)", l);
+      expect_same(get_lane(s.cb_fs, l), o.cb.fs_N, "contact bond shear", l);
       EXPECT_NEAR(s.pb_fn[l], o.pb.fn_N, 1e-14 * std::abs(o.pb.fn_N));
-      expect_same(get(s.pb_fs, l), o.pb.fs_N, "parallel bond shear", l);
+      expect_same(get_lane(s.pb_fs, l), o.pb.fs_N, "parallel bond shear", l);
       EXPECT_NEAR(s.pb_mt[l], o.pb.mt_Nm, 1e-14 * std::abs(o.pb.mt_Nm));
-      expect_same(get(s.pb_mb, l), o.pb.mb_Nm, "bending moment", l);
-      expect_same(get(b.force_a, l), o.force_a, "force", l);
-      expect_same(get(b.torque_a, l), o.torque_a, "torque a", l);
-      expect_same(get(b.torque_b, l), o.torque_b, "torque b", l);
-      expect_same(get(b.point, l), o.point, "contact point", l);
+      expect_same(get_lane(s.pb_mb, l), o.pb.mb_Nm, "bending moment", l);
+      expect_same(get_lane(b.force_a, l), o.force_a, "force", l);
+      expect_same(get_lane(b.torque_a, l), o.torque_a, "torque a", l);
+      expect_same(get_lane(b.torque_b, l), o.torque_b, "torque b", l);
+      expect_same(get_lane(b.point, l), o.point, "contact point", l);
       EXPECT_DOUBLE_EQ(b.k_lin[l], o.k_lin);
       EXPECT_DOUBLE_EQ(b.k_rot[l], o.k_rot);
     }
@@ -270,13 +257,13 @@ TEST_F(BondBatch, AReversedNormalIsFlaggedForTheOneBondPathWithItsStateKept) {
   EXPECT_FALSE(b.one_plus_c[1] > kPadBatchFlipLimit);
   // The one-bond path redoes lane 1 from its state before the step, so the lane must still hold
   // it, word for word; lane 0 moved on.
-  EXPECT_EQ(get(s.normal, 1), -n);
-  EXPECT_EQ(get(s.cb_fs, 1), flipped.cb.fs_N);
+  EXPECT_EQ(get_lane(s.normal, 1), -n);
+  EXPECT_EQ(get_lane(s.cb_fs, 1), flipped.cb.fs_N);
   EXPECT_EQ(s.pb_fn[1], flipped.pb.fn_N);
-  EXPECT_EQ(get(s.pb_fs, 1), flipped.pb.fs_N);
+  EXPECT_EQ(get_lane(s.pb_fs, 1), flipped.pb.fs_N);
   EXPECT_EQ(s.pb_mt[1], flipped.pb.mt_Nm);
-  EXPECT_EQ(get(s.pb_mb, 1), flipped.pb.mb_Nm);
-  EXPECT_NE(get(s.cb_fs, 0), kept.cb.fs_N);
+  EXPECT_EQ(get_lane(s.pb_mb, 1), flipped.pb.mb_Nm);
+  EXPECT_NE(get_lane(s.cb_fs, 0), kept.cb.fs_N);
 }
 
 }  // namespace

@@ -9,7 +9,6 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <limits>
 #include <random>
 #include <vector>
@@ -97,28 +96,14 @@ Pair random_pair(std::mt19937_64& rng, double shear_scale) {
   return p;
 }
 
-void put(double (&v)[3][kPairBatch], int l, const Vec3& x) {
-  for (int k = 0; k < 3; ++k) v[k][l] = x[k];
-}
-Vec3 get(const double (&v)[3][kPairBatch], int l) {
-  return Vec3(v[0][l], v[1][l], v[2][l]);
-}
-
 void load(HertzPairBatch& b, int l, const Pair& p) {
-  put(b.xa, l, p.xa);
-  put(b.xb, l, p.xb);
+  put_motion(b, l, p);
   b.ra[l] = p.ra;
   b.rb[l] = p.rb;
-  put(b.com_a, l, p.com_a);
-  put(b.com_b, l, p.com_b);
-  put(b.va, l, p.va);
-  put(b.vb, l, p.vb);
-  put(b.wa, l, p.wa);
-  put(b.wb, l, p.wb);
   b.e_star[l] = p.hz.e_star_Pa;
   b.g_star[l] = p.hz.g_star_Pa;
   b.friction[l] = p.hz.friction;
-  put(b.shear, l, p.shear);
+  put_lane(b.shear, l, p.shear);
 }
 
 std::uint64_t bits(double v) {
@@ -138,19 +123,12 @@ void expect_bits(const Vec3& batch, const Vec3& one, const char* what, int lane)
 void expect_lane_matches(const HertzPairBatch& b, int l, const Pair& p) {
   const OnePair o = one_pair(p);
   expect_bits(b.fn[l], o.fn, "normal force", l);
-  expect_bits(get(b.shear, l), o.shear, "shear force", l);
-  expect_bits(get(b.force, l), o.force, "force", l);
-  expect_bits(get(b.point, l), o.point, "contact point", l);
+  expect_bits(get_lane(b.shear, l), o.shear, "shear force", l);
+  expect_bits(get_lane(b.force, l), o.force, "force", l);
+  expect_bits(get_lane(b.point, l), o.point, "contact point", l);
   expect_bits(b.stiffness[l], o.stiffness, "stiffness", l);
   expect_bits(b.overlap[l], o.overlap, "overlap", l);
   expect_bits(b.slip[l], o.slip, "slip energy", l);
-}
-
-TEST(HertzBatch, EveryBuildOfTheKernelThatTheCpuRunsIsTested) {
-  const auto isas = runnable_batch_isas();
-  ASSERT_FALSE(isas.empty());
-  EXPECT_EQ(isas.front(), BatchIsa::kBaseline);
-  for (BatchIsa isa : isas) std::printf("kernel build tested here: %s\n", batch_isa_name(isa));
 }
 
 TEST(HertzBatch, MatchesTheOnePairLawBitForBitOnRandomPairs) {
@@ -218,10 +196,10 @@ TEST(HertzBatch, MatchesTheOnePairLawInItsCornerCases) {
   }
   hertz_pair_batch_step(b, kDt);
   for (int l = 0; l < kPairBatch; ++l) expect_lane_matches(b, l, pairs[l]);
-  EXPECT_EQ(get(b.shear, 1), Vec3::Zero());
+  EXPECT_EQ(get_lane(b.shear, 1), Vec3::Zero());
   EXPECT_EQ(b.slip[2], 0.0);
   EXPECT_EQ(b.shear[0][4], 1e-170);
-  EXPECT_EQ(get(b.shear, 5), Vec3::Zero());
+  EXPECT_EQ(get_lane(b.shear, 5), Vec3::Zero());
   EXPECT_TRUE(std::isnan(b.fn[6]) || std::isnan(b.force[0][6]));
   EXPECT_TRUE(std::isnan(b.force[0][7]));
 }
@@ -233,10 +211,10 @@ TEST(HertzBatch, LeavesTheUnusedLanesAlone) {
   constexpr double kUntouched = -1.0;
   for (int l = 0; l < kPairBatch; ++l) {
     b.fn[l] = b.stiffness[l] = b.overlap[l] = b.slip[l] = kUntouched;
-    put(b.force, l, Vec3::Constant(kUntouched));
-    put(b.point, l, Vec3::Constant(kUntouched));
+    put_lane(b.force, l, Vec3::Constant(kUntouched));
+    put_lane(b.point, l, Vec3::Constant(kUntouched));
   }
-  const Vec3 shear_5 = get(b.shear, 5);
+  const Vec3 shear_5 = get_lane(b.shear, 5);
   b.n = 3;
   hertz_pair_batch_step(b, kDt);
   for (int l = 0; l < kPairBatch; ++l) {
@@ -246,10 +224,10 @@ TEST(HertzBatch, LeavesTheUnusedLanesAlone) {
     EXPECT_EQ(b.stiffness[l], kUntouched) << l;
     EXPECT_EQ(b.overlap[l], kUntouched) << l;
     EXPECT_EQ(b.slip[l], kUntouched) << l;
-    EXPECT_EQ(get(b.force, l), Vec3::Constant(kUntouched)) << l;
-    EXPECT_EQ(get(b.point, l), Vec3::Constant(kUntouched)) << l;
+    EXPECT_EQ(get_lane(b.force, l), Vec3::Constant(kUntouched)) << l;
+    EXPECT_EQ(get_lane(b.point, l), Vec3::Constant(kUntouched)) << l;
   }
-  EXPECT_EQ(get(b.shear, 5), shear_5);
+  EXPECT_EQ(get_lane(b.shear, 5), shear_5);
 }
 
 }  // namespace

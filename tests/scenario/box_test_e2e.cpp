@@ -98,8 +98,7 @@ json comparable(json summary) {
 class BoxTestE2E : public ::testing::Test {
  protected:
   static fs::path bed(const std::string& preset, int seed = 5) {
-    const fs::path file =
-        scratch(preset + "_bed" + (seed == 5 ? "" : std::to_string(seed)) + ".h5");
+    const fs::path file = scratch(preset + "_bed" + std::to_string(seed) + ".h5");
     if (!fs::exists(file)) {
       RunControl c;
       c.threads = 1;
