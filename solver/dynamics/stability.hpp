@@ -18,6 +18,17 @@ inline void add_lever_spring(Mat3& K, double k, const Vec3& rho) {
   K.diagonal().array() += k * rho.squaredNorm();
 }
 
+// The same for a spring whose stiffness is kn along the unit normal n and ks across it (a
+// contact's or a bond's), exactly: the torque of a small rotation theta is
+// ks (|rho|^2 theta - rho (rho . theta)) + (kn - ks) (n x rho) ((n x rho) . theta). A sphere's
+// spring acts on the line through its centre (rho parallel to n), so its normal stiffness, however
+// stiff, does not resist the sphere's turning; the isotropic bound above charges it in full.
+inline void add_lever_spring(Mat3& K, double kn, double ks, const Vec3& rho, const Vec3& n) {
+  add_lever_spring(K, ks, rho);
+  const Vec3 a = n.cross(rho);
+  K.noalias() += (kn - ks) * a * a.transpose();
+}
+
 // Largest squared angular frequency of free rotation under the world-frame rotational stiffness
 // K, for a body with principal moments I (body frame) and orientation q (body -> world): the
 // largest eigenvalue of I^-1/2 R^T K R I^-1/2. Bounding it instead by trace(K) / min(I), as a

@@ -57,13 +57,14 @@ __attribute__((always_inline)) inline void step_lanes(PadBondBatch& __restrict b
     };
     // contact_bond_step, bonded and unbreakable
     const V cb_fs = carry(load(s.cb_fs, l)) - s.ks_cb[l] * du_s;
-    // The compression spring at max(d, 0) plus k_cb min(d, 0) is one of its two terms plus an
-    // exact zero: the same number as the active spring's.
-    const Densification dens{s.d_inv_closure[l], s.d_knee_overlap[l], s.d_min_u[l],
-                             s.d_knee_force[l], s.d_knee_stiffness[l]};
-    const SpringResponse comp = densifying_spring(s.k_linear[l], dens, std::max(overlap, 0.0));
-    const double kn_cb_active = overlap >= 0.0 ? comp.stiffness_N_per_m : s.kn_cb[l];
-    const double fn_cb = overlap >= 0.0 ? comp.force_N : s.kn_cb[l] * overlap;
+    // The compression spring at max(d, 0) minus the tension spring at max(-d, 0) is one of its
+    // two terms and an exact zero: the same number as the active spring's.
+    const SpringResponse comp =
+        densifying_spring(s.k_linear[l], get_lane(s.compression, l), std::max(overlap, 0.0));
+    const SpringResponse stretch =
+        densifying_spring(s.kn_cb[l], get_lane(s.tension, l), std::max(-overlap, 0.0));
+    const double kn_cb_active = overlap >= 0.0 ? comp.stiffness_N_per_m : stretch.stiffness_N_per_m;
+    const double fn_cb = overlap >= 0.0 ? comp.force_N : -stretch.force_N;
     const V f_cb = -(fn_cb * nrm + cb_fs);
     // parallel_bond_step, intact and unbreakable
     const double pb_fn = s.pb_fn[l] + s.kn_pb[l] * du_n;
@@ -87,6 +88,7 @@ __attribute__((always_inline)) inline void step_lanes(PadBondBatch& __restrict b
     store(b.torque_b, l, cross(c - xb, -f) - m);
     store(b.point, l, c);
     b.k_lin[l] = (kn_cb_active + s.ks_cb[l]) + (s.kn_pb[l] + s.ks_pb[l]);
+    b.k_shear[l] = s.ks_cb[l] + s.ks_pb[l];
     b.k_rot[l] = s.k_bend[l] + s.k_twist[l];
   }
 }

@@ -26,6 +26,24 @@ namespace boxdem::laws {
 
 inline constexpr int kBondBatch = 8;
 
+// One densifying spring's constants (densifying.hpp's Densification), field by field in lanes.
+struct DensificationLanes {
+  double inv_closure[kBondBatch], knee_overlap[kBondBatch], min_u[kBondBatch];
+  double knee_force[kBondBatch], knee_stiffness[kBondBatch];
+};
+
+inline void put_lane(DensificationLanes& s, int l, const Densification& d) {
+  s.inv_closure[l] = d.inv_closure_per_m;
+  s.knee_overlap[l] = d.knee_overlap_m;
+  s.min_u[l] = d.min_u;
+  s.knee_force[l] = d.knee_force_m;
+  s.knee_stiffness[l] = d.knee_stiffness;
+}
+
+inline Densification get_lane(const DensificationLanes& s, int l) {
+  return {s.inv_closure[l], s.knee_overlap[l], s.min_u[l], s.knee_force[l], s.knee_stiffness[l]};
+}
+
 // What a batch's bonds keep from step to step, in lanes: the World holds one of these per batch
 // for as long as the pad's bonds stay batched, so a step copies in only the pebbles' motion.
 // Copying the state and the kinds' stiffnesses in and out of the lanes every step cost twice the
@@ -37,10 +55,9 @@ struct PadBondLanes {
   // shear springs [N/m]; the parallel bond's k_n A, k_s A [N/m] and k_n I, k_s J [Nm/rad].
   double k_linear[kBondBatch], kn_cb[kBondBatch], ks_cb[kBondBatch];
   double kn_pb[kBondBatch], ks_pb[kBondBatch], k_bend[kBondBatch], k_twist[kBondBatch];
-  // The compression spring's densification (densifying.hpp), field by field: put_densification
-  // must set it for every lane used (zeros are not the linear spring).
-  double d_inv_closure[kBondBatch], d_knee_overlap[kBondBatch], d_min_u[kBondBatch];
-  double d_knee_force[kBondBatch], d_knee_stiffness[kBondBatch];
+  // The compression spring's densification and the contact bond's tension stiffening
+  // (densifying.hpp): put_lane must set both for every lane used (zeros are not the linear spring).
+  DensificationLanes compression, tension;
   // State, read and written: the stored plane's normal (both bonds'), the contact bond's shear
   // force, the parallel bond's normal force (tension positive), shear force, twisting and bending
   // moments, with the laws' sign conventions.
@@ -62,6 +79,7 @@ struct PadBondBatch {
   double force_a[3][kBondBatch], torque_a[3][kBondBatch], torque_b[3][kBondBatch];
   double point[3][kBondBatch];
   double k_lin[kBondBatch], k_rot[kBondBatch];
+  double k_shear[kBondBatch];  // the shear springs' part of k_lin
   // 1 + cos of the angle the normal turned through this step. A lane at or below
   // kPadBatchFlipLimit (a normal reversed within a step, which the one-bond carry handles apart)
   // must be redone by the one-bond path: its outputs here are not valid, and its state in the
@@ -72,14 +90,6 @@ struct PadBondBatch {
 };
 
 inline constexpr double kPadBatchFlipLimit = kPlaneFlipLimit;  // PlaneCarry's (contact_frame.hpp)
-
-inline void put_densification(PadBondLanes& s, int l, const Densification& d) {
-  s.d_inv_closure[l] = d.inv_closure_per_m;
-  s.d_knee_overlap[l] = d.knee_overlap_m;
-  s.d_min_u[l] = d.min_u;
-  s.d_knee_force[l] = d.knee_force_m;
-  s.d_knee_stiffness[l] = d.knee_stiffness;
-}
 
 // One step of lanes 0 .. b.n-1 of `s` with time step dt_s, on the widest build of the kernel that
 // the CPU supports; or on the named build (batch_isa.hpp), which the CPU must support.

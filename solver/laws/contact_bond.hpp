@@ -129,6 +129,12 @@ struct ContactBondParams {
   CompressionLinearParams linear;  // compression spring (always) and the whole law once broken
   double kn_N_per_m = 0.0;         // bond normal stiffness, acts in tension (paper's k_cbn)
   double ks_N_per_m = 0.0;         // bond shear stiffness while bonded (paper's k_cbs)
+  // The tension spring's stiffening with separation: the same rational law as the compression
+  // spring's densification (densifying.hpp), in the separation -d >= 0 instead of the overlap. A
+  // pad's lattice stands for a continuous elastomer sheet; a gap opening between bonded spheres is
+  // a tear in it, and linear tension lets a stone wedge the lattice open and pass (issue 30). The
+  // default is linear.
+  Densification stiffen_tension;
   double tensile_strength_N = kUnbreakable;
   double shear_strength_N = kUnbreakable;
 };
@@ -176,7 +182,7 @@ inline double contact_bond_strain_energy(const ContactBondParams& p, const Conta
   const double ks = s.bonded ? p.ks_N_per_m : p.linear.ks_N_per_m;
   const double normal = overlap_m >= 0.0
                             ? densifying_energy(p.linear.kn_N_per_m, p.linear.densify, overlap_m)
-                            : 0.5 * p.kn_N_per_m * overlap_m * overlap_m;
+                            : densifying_energy(p.kn_N_per_m, p.stiffen_tension, -overlap_m);
   return normal + detail::spring_energy(s.fs_N.squaredNorm(), ks);
 }
 
@@ -200,11 +206,13 @@ BOXDEM_ALWAYS_INLINE ContactBondResult contact_bond_step(const ContactBondParams
     return r;
   }
   const Vec3 fs = carry(s.fs_N) - p.ks_N_per_m * m.du_s_m;
-  // Two half-springs, each active on its own side of zero overlap (the compression one densifying,
-  // densifying.hpp; linear, it is k_lin max(d, 0)).
+  // Two half-springs, each active on its own side of zero overlap, each densifying.hpp's law
+  // (linear, they are k_lin max(d, 0) and k_cbn min(d, 0), to the bit: -(k x) is k (-x)).
   const SpringResponse compression =
       densifying_spring(p.linear.kn_N_per_m, p.linear.densify, std::max(overlap_m, 0.0));
-  const double fn = compression.force_N + p.kn_N_per_m * std::min(overlap_m, 0.0);
+  const SpringResponse tension =
+      densifying_spring(p.kn_N_per_m, p.stiffen_tension, std::max(-overlap_m, 0.0));
+  const double fn = compression.force_N - tension.force_N;
   r.tensile_force_N = -fn;
   // An unbreakable shear strength (a pad's) needs no |F_s|: a square root per bond and step.
   r.shear_force_N = p.shear_strength_N < kUnbreakable ? fs.norm() : 0.0;
@@ -215,7 +223,7 @@ BOXDEM_ALWAYS_INLINE ContactBondResult contact_bond_step(const ContactBondParams
                                                        : BondFailure::kNone;
   if (r.failure == BondFailure::kNone) {
     r.normal_force_N = fn;
-    r.kn_N_per_m = overlap_m >= 0.0 ? compression.stiffness_N_per_m : p.kn_N_per_m;
+    r.kn_N_per_m = overlap_m >= 0.0 ? compression.stiffness_N_per_m : tension.stiffness_N_per_m;
     r.ks_N_per_m = p.ks_N_per_m;
     r.force_on_a_N = -(fn * n + fs);
     return r;

@@ -313,6 +313,7 @@ void World::rebuild_bond_index() {
   bonds_.torque_b.resize(n);
   bonds_.point.resize(n);
   bonds_.stiffness.resize(n);
+  bonds_.shear_stiffness.resize(n);
   bonds_.rot_stiffness.resize(n);
   bonds_.energy.resize(n);
   bonds_.pending.resize(n);
@@ -399,7 +400,8 @@ void World::load_bond_lanes() {
     const BondKind& kind = bond_kinds_[bonds_.kind[i]];
     const laws::ParallelBondSection& sec = bonds_.section[i];
     s.k_linear[l] = kind.cb.linear.kn_N_per_m;
-    laws::put_densification(s, l, kind.cb.linear.densify);
+    laws::put_lane(s.compression, l, kind.cb.linear.densify);
+    laws::put_lane(s.tension, l, kind.cb.stiffen_tension);
     s.kn_cb[l] = kind.cb.kn_N_per_m;
     s.ks_cb[l] = kind.cb.ks_N_per_m;
     s.kn_pb[l] = kind.pb.kn_Pa_per_m * sec.area_m2;
@@ -503,6 +505,7 @@ void World::compute_bond_batch(std::size_t batch, bool with_stiffness, const One
     if (with_stiffness) {
       bonds_.point[i] = get_lane(b.point, l);
       bonds_.stiffness[i] = b.k_lin[l];
+      bonds_.shear_stiffness[i] = b.k_shear[l];
       bonds_.rot_stiffness[i] = b.k_rot[l];
     }
   }
@@ -529,7 +532,8 @@ void World::compute_bonds(bool with_stiffness) {
       bonds_.force[i].setZero();
       bonds_.torque_a[i].setZero();
       bonds_.torque_b[i].setZero();
-      bonds_.stiffness[i] = bonds_.rot_stiffness[i] = bonds_.energy[i] = 0.0;
+      bonds_.stiffness[i] = bonds_.shear_stiffness[i] = bonds_.rot_stiffness[i] = 0.0;
+      bonds_.energy[i] = 0.0;
       return;
     }
     const BondKind& kind = bond_kinds_[bonds_.kind[i]];
@@ -577,13 +581,14 @@ void World::compute_bonds(bool with_stiffness) {
     const laws::PlaneCarry carry =
         laws::carry_from_stored(cb_on ? cb_normal : pb_normal, nrm, motion.twirl_rad);
     Vec3 f = Vec3::Zero(), m = Vec3::Zero();
-    double k_lin = 0.0, k_rot = 0.0, energy = 0.0;
+    double k_lin = 0.0, k_shear = 0.0, k_rot = 0.0, energy = 0.0;
     if (cb_on) {
       const laws::ContactBondResult r =
           laws::contact_bond_step(kind.cb, bonds_.cb[i], nrm, overlap, motion, carry);
       bonds_.cb[i] = r.state;
       f += r.force_on_a_N;
       k_lin += r.kn_N_per_m + r.ks_N_per_m;
+      k_shear += r.ks_N_per_m;
       if (track) energy += laws::contact_bond_strain_energy(kind.cb, r.state, overlap);
       if (r.failure != laws::BondFailure::kNone) {
         bonds_.failed[i] |= 1u;
@@ -607,6 +612,7 @@ void World::compute_bonds(bool with_stiffness) {
       f += r.force_on_a_N;
       m += r.moment_on_a_Nm;
       k_lin += r.kn_N_per_m + r.ks_N_per_m;
+      k_shear += r.ks_N_per_m;
       k_rot += r.kbend_Nm_per_rad + r.ktwist_Nm_per_rad;
       if (track) energy += laws::parallel_bond_strain_energy(kind.pb, bonds_.section[i], r.state);
       if (r.sigma_Pa > 0.0 || r.tau_Pa > 0.0) {
@@ -635,6 +641,7 @@ void World::compute_bonds(bool with_stiffness) {
     if (with_stiffness || bonds_.to_wall[i]) bonds_.point[i] = c;
     if (with_stiffness) {
       bonds_.stiffness[i] = k_lin;
+      bonds_.shear_stiffness[i] = k_shear;
       bonds_.rot_stiffness[i] = k_rot;
     }
     if (track) bonds_.energy[i] = energy;
@@ -1296,7 +1303,17 @@ std::uint32_t World::gather_body(std::size_t b) {
       }
       if constexpr (kStiffness) {
         k_sum += bonds_.stiffness[i];
-        dynamics::add_lever_spring(k_rot, bonds_.stiffness[i], bonds_.point[i] - xb);
+        // A bond acts on the line through its pebbles' centres (or its pebble's and the wall's
+        // normal), so the pebble-to-point direction is its normal.
+        const Vec3 to_point = bonds_.point[i] - xp;
+        const double reach = to_point.norm();
+        const double ks = bonds_.shear_stiffness[i];
+        if (reach > 0.0) {
+          dynamics::add_lever_spring(k_rot, bonds_.stiffness[i] - ks, ks, bonds_.point[i] - xb,
+                                     to_point / reach);
+        } else {
+          dynamics::add_lever_spring(k_rot, bonds_.stiffness[i], bonds_.point[i] - xb);
+        }
         k_bond_rot += bonds_.rot_stiffness[i];
       }
     }

@@ -421,7 +421,9 @@ class World {
     std::vector<laws::ParallelBondSection> section;
     // Per-step output.
     std::vector<Vec3> force, torque_a, torque_b, point;
-    std::vector<double> stiffness, rot_stiffness, energy;
+    // stiffness: normal plus shear springs, for the translational bound; shear_stiffness: the
+    // shear part of it, so that the rotational bound can put each on its own direction.
+    std::vector<double> stiffness, shear_stiffness, rot_stiffness, energy;
     // This step's failures: bit 0 contact bond, bit 1 parallel bond. A slot of `pending` or
     // `pending_pb` holds an event only in a step whose bit for it is set.
     std::vector<std::uint8_t> failed;

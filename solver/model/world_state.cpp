@@ -8,8 +8,9 @@
 namespace boxdem {
 
 namespace {
-// 3: bonds' peak utilisation; 4: gravity_mass; 5: the linear laws' densification (issue 30)
-constexpr std::uint32_t kStateVersion = 5;
+// 3: bonds' peak utilisation; 4: gravity_mass; 5: the linear laws' densification (issue 30);
+// 6: the contact bond's tension stiffening and the bonds' shear stiffness (issue 30)
+constexpr std::uint32_t kStateVersion = 6;
 }  // namespace
 
 std::string World::save_state() const {
@@ -128,6 +129,7 @@ std::string World::save_state() const {
   w.put_vector(bonds_.torque_b);
   w.put_vector(bonds_.point);
   w.put_vector(bonds_.stiffness);
+  w.put_vector(bonds_.shear_stiffness);
   w.put_vector(bonds_.rot_stiffness);
   w.put_vector(bonds_.energy);
   w.put_vector(bonds_.pending);
@@ -272,6 +274,7 @@ void World::load_state(const std::string& bytes) {
   bonds_.torque_b = r.get_vector<Vec3>();
   bonds_.point = r.get_vector<Vec3>();
   bonds_.stiffness = r.get_vector<double>();
+  bonds_.shear_stiffness = r.get_vector<double>();
   bonds_.rot_stiffness = r.get_vector<double>();
   bonds_.energy = r.get_vector<double>();
   bonds_.pending = r.get_vector<BondEvent>();

@@ -60,6 +60,7 @@ AttachedPad attach_job_pad(World& world, const BoxGeometry& geometry, std::uint3
                      {"paper_literal", pad_preset_is_paper_literal(spec.name)},
                      {"closure_fraction", spec.closure_fraction},
                      {"knee_fraction", spec.knee_fraction},
+                     {"stretch_limit_fraction", spec.stretch_limit_fraction},
                      {"sphere_radius_m", spec.sphere_radius_m},
                      {"layers", spec.layers},
                      {"spheres", out.info.sphere_count},

@@ -84,7 +84,8 @@ PadSpec pad_preset(const std::string& name) {
   if (name == "soft" || name == "hard") {
     p.compression = PadCompression::kDensifying;
     p.closure_fraction = 0.55;
-    p.knee_fraction = 0.75;
+    p.knee_fraction = 0.9;
+    p.stretch_limit_fraction = 0.65;
     const bool soft = name == "soft";
     p.stiffness =
         p.stiffness.scaled(soft ? kSoftDensifyingScaleOnTable3 : kHardDensifyingScaleOnTable3);
@@ -160,6 +161,10 @@ void validate_pad_spec(const PadSpec& s) {
   if (!(s.knee_fraction >= 0.05 && s.knee_fraction <= 0.95)) {
     throw SpecError("/knee_fraction", "must be between 0.05 and 0.95");
   }
+  if (!(s.stretch_limit_fraction == 0.0 ||
+        (s.stretch_limit_fraction >= 0.05 && s.stretch_limit_fraction <= 2.0))) {
+    throw SpecError("/stretch_limit_fraction", "must be 0 (linear) or between 0.05 and 2");
+  }
 }
 
 double pad_thickness_m(const PadSpec& spec) {
@@ -174,6 +179,11 @@ double pad_closure_overlap_m(const PadSpec& spec) {
 
 laws::Densification pad_densification(const PadSpec& spec) {
   return laws::make_densification(pad_closure_overlap_m(spec), spec.knee_fraction);
+}
+
+laws::Densification pad_tension_stiffening(const PadSpec& spec) {
+  return laws::make_densification(spec.stretch_limit_fraction * spec.sphere_radius_m,
+                                  spec.knee_fraction);
 }
 
 double parallel_bond_area_m2(const PadSpec& spec) {
@@ -278,6 +288,7 @@ BondKind pad_bond_kind(const PadSpec& spec) {
   b.cb.linear = {k.linear_kn_N_per_m, k.linear_ks_N_per_m, spec.friction, pad_densification(spec)};
   b.cb.kn_N_per_m = k.contact_bond_kn_N_per_m;
   b.cb.ks_N_per_m = k.contact_bond_ks_N_per_m;
+  b.cb.stiffen_tension = pad_tension_stiffening(spec);
   b.cb.tensile_strength_N = spec.cb_tensile_strength_N;
   b.cb.shear_strength_N = spec.cb_shear_strength_N;
   b.parallel_bond = true;

@@ -134,13 +134,25 @@ struct PadSpec {
   // Sylodyn NF and ND data sheets: about 50 % and 60 % deflection at 8 and 4 N/mm^2).
   PadCompression compression = PadCompression::kLinear;
   double closure_fraction = 0.55;
+  // The presets soft and hard use 0.9, which puts the knee where the 1-D curve reaches the
+  // 7-8 N/mm^2 that closed-cell polyurethane takes at about half its thickness (the Sylodyn sheets
+  // above). At 0.75 (a custom pad's default, kept for the pads made before) the spring turns
+  // linear at 112 k0 from some 9 N a contact, about 1 MPa, and one stone at 5 kN crushes it.
   double knee_fraction = 0.75;
+  // Tension stiffening (issue 30): the gap between two bonded pad spheres (beyond touching), as a
+  // fraction of the sphere radius, at which their contact bond's tension spring would lock; it
+  // turns linear at knee_fraction of it, as the compression spring does. 0: linear tension (the
+  // paper's). Under one stone the linear lattice opens sideways, bonded spheres 3 r apart, and the
+  // stone passes between them to the sleeper; a continuous pad would have to tear.
+  double stretch_limit_fraction = 0.0;
 };
 
 // Presets:
-//   "soft", "hard"     the working pads: densifying (closure 0.55, knee 0.75), Table 3 scaled so
-//                      that the static bedding modulus C_stat (pad_test.hpp: the secant over
-//                      0.02-0.10 MPa of the 1-D test on flat platens) is 0.092 and 0.28 N/mm^3
+//   "soft", "hard"     the working pads: densifying (closure 0.55, knee 0.9) with tension
+//                      stiffening (stretch limit 0.65 r, the compression spring's own closure
+//                      overlap over r, so that the bond is as stiff opening as closing), Table 3
+//                      scaled so that the static bedding modulus C_stat (pad_test.hpp: the secant
+//                      over 0.02-0.10 MPa of the 1-D test on flat platens) is 0.092 and 0.28 N/mm^3
 //                      (the hard pad's 0.228-0.331 middle)
 //   "linear-soft",     Table 3 scaled to 0.092 / 0.28 N/mm^3 (least-squares slope over
 //   "linear-hard"      0-0.53 MPa), linear: what "soft" and "hard" were before issue 30; known to
@@ -273,5 +285,7 @@ double pad_thickness_m(const PadSpec& spec);
 double pad_closure_overlap_m(const PadSpec& spec);
 // The densification every pad compression spring gets (linear for a linear pad).
 laws::Densification pad_densification(const PadSpec& spec);
+// The contact bond's tension stiffening (stretch_limit_fraction; linear at 0).
+laws::Densification pad_tension_stiffening(const PadSpec& spec);
 
 }  // namespace boxdem::scenario

@@ -103,7 +103,8 @@ PadSpec pad_spec_from_json(const json& j, const std::string& pointer) {
                                               "rotational_inertia_scale",
                                               "compression",
                                               "closure_fraction",
-                                              "knee_fraction"};
+                                              "knee_fraction",
+                                              "stretch_limit_fraction"};
   for (const auto& [key, value] : j.items()) {
     if (!known.count(key)) throw SpecError(pointer + "/" + key, "unknown field");
   }
@@ -178,10 +179,11 @@ PadSpec pad_spec_from_json(const json& j, const std::string& pointer) {
   }
   opt("closure_fraction", s.closure_fraction);
   opt("knee_fraction", s.knee_fraction);
+  opt("stretch_limit_fraction", s.stretch_limit_fraction);
   // A geometry or law change voids a preset's calibration.
   if (j.contains("sphere_radius_m") || j.contains("layers") || j.contains("radius_multiplier") ||
       j.contains("sleeper_bond") || j.contains("compression") || j.contains("closure_fraction") ||
-      j.contains("knee_fraction")) {
+      j.contains("knee_fraction") || j.contains("stretch_limit_fraction")) {
     s.calibrated_to_N_per_mm3.reset();
   }
   validate_under(s, pointer);
@@ -213,7 +215,8 @@ json to_json(const PadSpec& s) {
             {"rotational_inertia_scale", s.rotational_inertia_scale},
             {"compression", to_string(s.compression)},
             {"closure_fraction", s.closure_fraction},
-            {"knee_fraction", s.knee_fraction}};
+            {"knee_fraction", s.knee_fraction},
+            {"stretch_limit_fraction", s.stretch_limit_fraction}};
   if (s.target_bedding_modulus_N_per_mm3) {
     // A target replaces the stiffnesses on reading, so write only the target and the rest.
     for (const char* key :

@@ -143,6 +143,9 @@ IndentationResult indent_pad(const IndentationSpec& spec) {
   w.bodies().v[body] = Vec3(0, 0, spec.speed_m_per_s);
   const std::uint32_t p0 = rig.first_pebble, p1 = rig.end_pebble;
   const double r_pad = spec.pad.sphere_radius_m;
+  std::vector<Vec3> pad_start(pad.sphere_count);
+  for (std::uint32_t i = 0; i < pad.sphere_count; ++i)
+    pad_start[i] = w.bodies().x[pad.first_body + i];
 
   IndentationResult out;
   out.law = spec.pad.ballast_contact;
@@ -180,11 +183,26 @@ IndentationResult indent_pad(const IndentationSpec& spec) {
         pad_overlap = std::max(pad_overlap, c.overlap / r_pad);
       }
     }
+    double extension = 0.0, shift = 0.0;
     for (std::uint32_t i = pad.first_bond; i < pad.first_bond + pad.pad_bonds; ++i) {
       const std::uint32_t a = w.bond_a(i), b = w.bond_b(i);
-      pad_overlap = std::max(pad_overlap,
-                             (2.0 * r_pad - (w.pebbles().x[b] - w.pebbles().x[a]).norm()) / r_pad);
+      const double gap = ((w.pebbles().x[b] - w.pebbles().x[a]).norm() - 2.0 * r_pad) / r_pad;
+      pad_overlap = std::max(pad_overlap, -gap);
+      extension = std::max(extension, gap);
     }
+    std::vector<double> lift(static_cast<std::size_t>(spec.pad.layers), 0.0);
+    for (std::uint32_t i = 0; i < pad.sphere_count; ++i) {
+      const Vec3 d = w.bodies().x[pad.first_body + i] - pad_start[i];
+      shift = std::max(shift, std::hypot(d.x(), d.y()) / r_pad);
+      double& l = lift[pad.layer[i]];
+      l = std::max(l, d.z() / r_pad);
+    }
+    out.layer_lift_ratio.push_back(lift);
+    out.pad_overlap_ratio.push_back(pad_overlap);
+    out.pad_extension_ratio.push_back(extension);
+    out.pad_lateral_shift_ratio.push_back(shift);
+    out.peak_pad_extension_ratio = std::max(out.peak_pad_extension_ratio, extension);
+    out.peak_pad_lateral_shift_ratio = std::max(out.peak_pad_lateral_shift_ratio, shift);
     out.indentation_m.push_back(depth);
     out.force_N.push_back(-w.bodies().force[body].z());
     out.pad_contacts.push_back(contacts);

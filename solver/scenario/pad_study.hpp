@@ -57,7 +57,16 @@ struct IndentationResult {
   int pad_contacts_at_peak = 0;
   double peak_ballast_overlap_ratio = 0.0;
   double peak_pad_overlap_ratio = 0.0;  // between pad spheres
-  bool reached_sleeper = false;         // a ballast pebble touched the sleeper through the pad
+  // How the lattice gives way under the stone (issue 30): the largest separation of bonded pad
+  // spheres beyond touching, and the largest sideways move of a pad sphere, both over r, per
+  // sample and at their peak over the run.
+  std::vector<double> pad_extension_ratio, pad_lateral_shift_ratio;
+  double peak_pad_extension_ratio = 0.0, peak_pad_lateral_shift_ratio = 0.0;
+  // Per sample, the largest pad-pad overlap over r, and per layer (0: the sleeper's) the largest
+  // move of a pad sphere towards the sleeper, over r.
+  std::vector<double> pad_overlap_ratio;
+  std::vector<std::vector<double>> layer_lift_ratio;
+  bool reached_sleeper = false;  // a ballast pebble touched the sleeper through the pad
   // The stone's force and travel at the first sample that saw it touch the sleeper.
   double force_at_sleeper_N = 0.0, depth_at_sleeper_m = 0.0;
   double dt_min_s = 0.0, dt_mean_s = 0.0;

@@ -34,6 +34,35 @@ TEST(Stability, LeverSpringAboutEachPrincipalAxis) {
   EXPECT_NEAR(dynamics::max_rotational_omega2(Ky, q3, I), k * a * a / 2.0, 1e-9 * k * a * a);
 }
 
+// The directional lever spring against its closed form: a spring kn along n and ks across it,
+// at lever rho, resists a small turn theta with the torque rho x (S (theta x rho)), S = kn n n^T
+// + ks (1 - n n^T); on a sphere's surface (rho parallel to n) only ks acts, however stiff kn.
+TEST(Stability, DirectionalLeverSpringIsTheContactsRotationalStiffness) {
+  const double kn = 1.37e6, ks = 1.2e3;
+  const Vec3 n = Vec3(0.3, -0.5, 0.8).normalized();
+  const Vec3 rho = Vec3(0.004, 0.002, -0.003);
+  Mat3 K = Mat3::Zero();
+  dynamics::add_lever_spring(K, kn, ks, rho, n);
+  const Mat3 S = kn * n * n.transpose() + ks * (Mat3::Identity() - n * n.transpose());
+  for (const Vec3& theta : {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0.2, -0.7, 0.4)}) {
+    const Vec3 torque = rho.cross(S * theta.cross(rho));
+    EXPECT_LE((K * theta - torque).norm(), 1e-12 * torque.norm() + 1e-300) << theta.transpose();
+  }
+  // A 1.65 mm sphere bonded at its surface: the turn is resisted by ks r^2 only.
+  const double r = 1.65e-3;
+  Mat3 Ks = Mat3::Zero();
+  dynamics::add_lever_spring(Ks, kn, ks, r * n, n);
+  const double I = 0.4 * 2.63e-5 * r * r;
+  EXPECT_NEAR(dynamics::max_rotational_omega2(Ks, Quat::Identity(), Vec3(I, I, I)), ks * r * r / I,
+              1e-9 * ks * r * r / I);
+  // The isotropic bound with k = kn charges kn r^2: a step sqrt(kn / ks) = 34 times smaller.
+  Mat3 Ki = Mat3::Zero();
+  dynamics::add_lever_spring(Ki, kn, r * n);
+  EXPECT_NEAR(dynamics::max_rotational_omega2(Ki, Quat::Identity(), Vec3(I, I, I)) /
+                  dynamics::max_rotational_omega2(Ks, Quat::Identity(), Vec3(I, I, I)),
+              kn / ks, 1e-6 * kn / ks);
+}
+
 // A two-pebble rod (pebbles of radius r at +-a along its long axis) lies on a linear floor. Each
 // floor contact is at rho = (+-a, 0, -r) from the centre of mass, so the isotropic springs give
 // K = 2 k diag(r^2, a^2 + r^2, a^2) with k = max(kn, ks) = kn. With I_x = 5e-5 the roll about

@@ -6,9 +6,11 @@
 // its lane's state left as it was.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <random>
+#include <vector>
 
 #include "solver/laws/bond_batch.hpp"
 #include "solver/laws/contact_bond.hpp"
@@ -84,7 +86,7 @@ struct OneBond {
   ContactBondState cb;
   ParallelBondState pb;
   Vec3 force_a, torque_a, torque_b, point;
-  double k_lin = 0.0, k_rot = 0.0;
+  double k_lin = 0.0, k_shear = 0.0, k_rot = 0.0;
 };
 
 // What World::compute_bonds does for a pebble-pebble pair with both bonds intact.
@@ -113,6 +115,7 @@ OneBond one_bond(const Pair& p, const ContactBondParams& cp, const ParallelBondP
   o.torque_b = (c - p.xb).cross(-o.force_a) - moment;
   o.point = c;
   o.k_lin = (rc.kn_N_per_m + rc.ks_N_per_m) + (rp.kn_N_per_m + rp.ks_N_per_m);
+  o.k_shear = rc.ks_N_per_m + rp.ks_N_per_m;
   o.k_rot = rp.kbend_Nm_per_rad + rp.ktwist_Nm_per_rad;
   return o;
 }
@@ -123,7 +126,8 @@ void load(PadBondBatch& b, PadBondLanes& s, int l, const Pair& p, const ContactB
   s.ra[l] = p.ra;
   s.rb[l] = p.rb;
   s.k_linear[l] = cp.linear.kn_N_per_m;
-  put_densification(s, l, cp.linear.densify);
+  put_lane(s.compression, l, cp.linear.densify);
+  put_lane(s.tension, l, cp.stiffen_tension);
   s.kn_cb[l] = cp.kn_N_per_m;
   s.ks_cb[l] = cp.ks_N_per_m;
   s.kn_pb[l] = pp.kn_Pa_per_m * sec.area_m2;
@@ -153,9 +157,14 @@ class BondBatch : public ::testing::Test {
   const ParallelBondSection sec = parallel_bond_section(pp, kR, kR);
 };
 
-TEST_F(BondBatch, MatchesTheOneBondLawsOnRandomPairs) {
-  std::mt19937_64 rng(7);
-  int compressed = 0, stretched = 0;
+// 50 batches of random pairs stepped by the kernel under the contact bond `cb`, every output
+// and state word checked against the one-bond laws; returns the pairs' overlaps over kR.
+std::vector<double> expect_batch_matches_one_bond(const ContactBondParams& cb,
+                                                  const ParallelBondParams& pp,
+                                                  const ParallelBondSection& sec,
+                                                  std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<double> overlaps;
   for (int round = 0; round < 50; ++round) {
     PadBondBatch b;
     PadBondLanes s;
@@ -163,13 +172,12 @@ TEST_F(BondBatch, MatchesTheOneBondLawsOnRandomPairs) {
     Pair pairs[kBondBatch];
     for (int l = 0; l < kBondBatch; ++l) {
       pairs[l] = random_pair(rng);
-      load(b, s, l, pairs[l], cp, pp, sec);
+      load(b, s, l, pairs[l], cb, pp, sec);
     }
     pad_bond_batch_step(b, s, kDt);
     for (int l = 0; l < kBondBatch; ++l) {
-      const OneBond o = one_bond(pairs[l], cp, pp, sec);
-      const double overlap = 2 * kR - (pairs[l].xb - pairs[l].xa).norm();
-      (overlap >= 0.0 ? compressed : stretched) += 1;
+      const OneBond o = one_bond(pairs[l], cb, pp, sec);
+      overlaps.push_back((2 * kR - (pairs[l].xb - pairs[l].xa).norm()) / kR);
       EXPECT_GT(b.one_plus_c[l], kPadBatchFlipLimit);
       expect_same(get_lane(s.normal, l), o.cb.normal, "normal", l);
       expect_same(get_lane(s.normal, l), o.pb.normal, "normal (parallel bond)", l);
@@ -183,12 +191,31 @@ TEST_F(BondBatch, MatchesTheOneBondLawsOnRandomPairs) {
       expect_same(get_lane(b.torque_b, l), o.torque_b, "torque b", l);
       expect_same(get_lane(b.point, l), o.point, "contact point", l);
       EXPECT_DOUBLE_EQ(b.k_lin[l], o.k_lin);
+      EXPECT_DOUBLE_EQ(b.k_shear[l], o.k_shear);
       EXPECT_DOUBLE_EQ(b.k_rot[l], o.k_rot);
     }
   }
+  return overlaps;
+}
+
+TEST_F(BondBatch, MatchesTheOneBondLawsOnRandomPairs) {
+  const std::vector<double> overlaps = expect_batch_matches_one_bond(cp, pp, sec, 7);
   // Both sides of the contact bond's kink were exercised.
-  EXPECT_GT(compressed, 50);
-  EXPECT_GT(stretched, 50);
+  EXPECT_GT(std::count_if(overlaps.begin(), overlaps.end(), [](double d) { return d >= 0; }), 50);
+  EXPECT_GT(std::count_if(overlaps.begin(), overlaps.end(), [](double d) { return d < 0; }), 50);
+}
+
+// The working pad's laws (issue 30): the compression spring densifying and the contact bond's
+// tension stiffening, both with their knees (0.03 kR) inside the pairs' +-0.04 kR range of
+// overlaps, so that every branch on both sides of touching is exercised.
+TEST_F(BondBatch, MatchesTheOneBondLawsWithDensificationAndTensionStiffening) {
+  ContactBondParams dp = cp;
+  dp.linear.densify = make_densification(0.05 * kR, 0.6);
+  dp.stiffen_tension = make_densification(0.05 * kR, 0.6);
+  const std::vector<double> overlaps = expect_batch_matches_one_bond(dp, pp, sec, 11);
+  EXPECT_GT(std::count_if(overlaps.begin(), overlaps.end(), [](double d) { return d > 0.03; }), 10);
+  EXPECT_GT(std::count_if(overlaps.begin(), overlaps.end(), [](double d) { return d < -0.03; }),
+            10);
 }
 
 // Every build of the kernel this CPU runs (batch_isa.hpp) gives the same bytes as the one the

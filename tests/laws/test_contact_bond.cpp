@@ -132,6 +132,48 @@ TEST(ContactBond, TensionUsesTheBondStiffnessCompressionTheLinear) {
       500.1 * u);
 }
 
+// Tension stiffening (issue 30): in separation s = -d the bond's normal force follows the
+// densifying law k s / (1 - s/sc)^2 up to the knee and its tangent beyond, its tangent is the
+// derivative, and the energy the integral; unset, it is the linear bond to the bit.
+TEST(ContactBond, TensionStiffeningFollowsItsClosedForm) {
+  ContactBondParams p = pad_params();
+  p.kn_N_per_m = 321.0;
+  const Vec3 n = tilted_normal();
+  const ContactBondParams linear = p;
+  const double sc = 1e-3, knee = 0.9;
+  p.stiffen_tension = make_densification(sc, knee);
+  for (double s : {1e-6, 2e-4, 5e-4, 8.9e-4}) {
+    const ContactBondResult r =
+        contact_bond_step(p, make_contact_bond(n), shear_by(n, Vec3::Zero()), -s, 1.0);
+    const double u = 1.0 - s / sc;
+    EXPECT_NEAR(r.normal_force_N, -321.0 * s / (u * u), 1e-12 * 321.0 * s / (u * u)) << s;
+    EXPECT_NEAR(r.kn_N_per_m, 321.0 * (1.0 + s / sc) / (u * u * u), 1e-9 * r.kn_N_per_m) << s;
+    // Energy: the integral of the force, k sc^2 (1/u + ln u - 1).
+    const double e = 321.0 * sc * sc * (1.0 / u + std::log(u) - 1.0);
+    EXPECT_NEAR(contact_bond_strain_energy(p, r.state, -s), e, 1e-9 * e) << s;
+    const ContactBondResult lin =
+        contact_bond_step(linear, make_contact_bond(n), shear_by(n, Vec3::Zero()), -s, 1.0);
+    EXPECT_EQ(lin.normal_force_N, -321.0 * s);
+    EXPECT_EQ(lin.kn_N_per_m, 321.0);
+  }
+  // Past the knee: linear with the knee's tangent, (1 + knee) / (1 - knee)^3 k = 1900 k, never a
+  // pole however far the pair is pulled.
+  const double s_knee = knee * sc;
+  const double f_knee = 321.0 * s_knee / ((1 - knee) * (1 - knee));
+  const double k_knee = 321.0 * (1 + knee) / ((1 - knee) * (1 - knee) * (1 - knee));
+  for (double s : {1.2e-3, 5e-3}) {
+    const ContactBondResult r =
+        contact_bond_step(p, make_contact_bond(n), shear_by(n, Vec3::Zero()), -s, 1.0);
+    EXPECT_NEAR(r.normal_force_N, -(f_knee + k_knee * (s - s_knee)), 1e-9 * f_knee) << s;
+    EXPECT_NEAR(r.kn_N_per_m, k_knee, 1e-9 * k_knee);
+    EXPECT_TRUE(std::isfinite(r.normal_force_N));
+  }
+  // Compression is not its business.
+  const ContactBondResult c =
+      contact_bond_step(p, make_contact_bond(n), shear_by(n, Vec3::Zero()), 2e-4, 1.0);
+  EXPECT_DOUBLE_EQ(c.normal_force_N, 500.1 * 2e-4);
+}
+
 TEST(ContactBond, PadIsEquallyStiffInTensionAndCompression) {
   const ContactBondParams p = pad_params();
   const Vec3 n = Vec3::UnitZ();

@@ -61,11 +61,33 @@ IndentationSpec indentation(const char* pad, const char* stone, StoneUnderPadSpe
   return s;
 }
 
+// Issue 30's indentation check: a 40 mm library stone, corner first, pressed to 5 kN (some four
+// times the mean stone load under a 40 kN sleeper) into the working soft pad on a rigid sleeper
+// does not reach the sleeper. The lattice holds: bonded spheres stay within their stretch limit
+// (0.65 r, with the linear branch past its knee a little beyond) and the bottom layer does not
+// pass the top one's plane. (With linear tension the stone was through by 2 kN, the bonded
+// spheres 3 r apart.) The issue's dent of at most 0.6 t is not met: this dent is 0.95 t.
+TEST(PadStudy, OneStoneCornerFirstAtFiveKilonewtonsStaysOffTheSleeper) {
+  const IndentationSpec spec =
+      indentation("soft", "ballast-01", StoneUnderPadSpec::Facing::kCorner, 5000.0);
+  const IndentationResult r = indent_pad(spec);
+  const double t = pad_thickness_m(spec.pad);
+  EXPECT_TRUE(r.reached_max_force);
+  EXPECT_FALSE(r.reached_sleeper);
+  EXPECT_LT(r.depth_at_max_force_m, t);
+  EXPECT_LT(r.peak_pad_extension_ratio, 1.0);
+  std::printf(
+      "corner first, soft pad, 5 kN: dent %.2f mm (%.2f t), bonded gap %.2f r, %llu steps\n",
+      1e3 * r.depth_at_max_force_m, r.depth_at_max_force_m / t, r.peak_pad_extension_ratio,
+      static_cast<unsigned long long>(r.steps));
+}
+
 // The indentation study of issue 30 (stones flat side and corner first, to 5 kN, some four
 // times the mean stone load under a 40 kN sleeper): run with BOXDEM_PAD_STUDY=1 (some 10 min); it
 // prints a table of depth (mm, and over the pad's thickness), whether the stone reached the
-// sleeper and at what force, and the largest ballast-pad overlap over r. Not a CI test: the
-// issue's criterion (no sleeper contact, a dent of at most 0.6 t) is not met yet by the soft pad.
+// sleeper and at what force, the largest ballast-pad overlap, bonded gap and sideways move of a
+// pad sphere over r. Not a CI test: the issue's criterion (no sleeper contact, a dent of at most
+// 0.6 t) is not met by the soft pad (no contact, but dents of 0.75-0.96 t).
 TEST(PadStudy, IndentationTableOfTheWorkingPad) {
   if (!std::getenv("BOXDEM_PAD_STUDY")) GTEST_SKIP() << "set BOXDEM_PAD_STUDY=1 to run the study";
   for (const char* pad : {"soft", "hard", "linear-soft"}) {
@@ -73,15 +95,46 @@ TEST(PadStudy, IndentationTableOfTheWorkingPad) {
     for (const char* stone : {"ballast-01", "ballast-05"}) {
       for (auto facing : {StoneUnderPadSpec::Facing::kFlat, StoneUnderPadSpec::Facing::kCorner}) {
         const IndentationResult r = indent_pad(indentation(pad, stone, facing, 5000.0));
-        std::printf("| %s | %s | %s | %.2f | %.2f | %s | %.0f | %.2f |\n", pad, stone,
+        std::printf("| %s | %s | %s | %.2f | %.2f | %s | %.0f | %.2f | %.2f | %.2f |\n", pad, stone,
                     facing == StoneUnderPadSpec::Facing::kFlat ? "flat" : "corner",
                     1e3 * r.depth_at_max_force_m, r.depth_at_max_force_m / t,
                     r.reached_sleeper ? "yes" : "no", r.force_at_sleeper_N,
-                    r.peak_ballast_overlap_ratio);
+                    r.peak_ballast_overlap_ratio, r.peak_pad_extension_ratio,
+                    r.peak_pad_lateral_shift_ratio);
         std::fflush(stdout);
       }
     }
   }
+}
+
+// One indentation's curve with how the lattice gives way (BOXDEM_PAD_TRACE=pad,stone,flat|corner):
+// depth, force, ballast-pad contacts, the largest bonded separation and sideways move over r.
+TEST(PadStudy, IndentationTrace) {
+  const char* trace = std::getenv("BOXDEM_PAD_TRACE");
+  if (!trace) GTEST_SKIP() << "set BOXDEM_PAD_TRACE=pad,stone,flat|corner to trace one run";
+  std::string s = trace;
+  const auto c1 = s.find(','), c2 = s.rfind(',');
+  ASSERT_TRUE(c1 != std::string::npos && c2 != c1) << s;
+  const std::string pad = s.substr(0, c1), stone = s.substr(c1 + 1, c2 - c1 - 1);
+  const auto facing = s.substr(c2 + 1) == "corner" ? StoneUnderPadSpec::Facing::kCorner
+                                                   : StoneUnderPadSpec::Facing::kFlat;
+  IndentationSpec spec = indentation(pad.c_str(), stone.c_str(), facing, 5000.0);
+  if (const char* f = std::getenv("BOXDEM_PAD_STRETCH"))
+    spec.pad.stretch_limit_fraction = std::atof(f);
+  if (const char* f = std::getenv("BOXDEM_PAD_KNEE")) spec.pad.knee_fraction = std::atof(f);
+  const IndentationResult r = indent_pad(spec);
+  for (std::size_t i = 0; i < r.force_N.size(); ++i) {
+    std::printf(
+        "%.3f mm %.0f N %d contacts, overlap %.2f r, pad-pad %.2f r, extension %.2f r, shift %.2f "
+        "r, lift",
+        1e3 * r.indentation_m[i], r.force_N[i], r.pad_contacts[i], r.ballast_overlap_ratio[i],
+        r.pad_overlap_ratio[i], r.pad_extension_ratio[i], r.pad_lateral_shift_ratio[i]);
+    for (double l : r.layer_lift_ratio[i]) std::printf(" %.2f", l);
+    std::printf(" r\n");
+  }
+  std::printf("sleeper reached: %s at %.0f N, %.2f mm; %llu steps, %.0f s\n",
+              r.reached_sleeper ? "yes" : "no", r.force_at_sleeper_N, 1e3 * r.depth_at_sleeper_m,
+              static_cast<unsigned long long>(r.steps), r.wall_time_s);
 }
 
 TEST(PadStudy, BallastPlatenModulus) {
@@ -139,7 +192,8 @@ void expect_pad_test_modulus_unchanged(const char* scheme,
   EXPECT_GT(fast.dt_min_s, min_dt_gain * exact.dt_min_s);
 }
 
-void expect_impact_unchanged(const std::function<void(ImpactSpec&)>& faster) {
+void expect_impact_unchanged(const std::function<void(ImpactSpec&)>& faster,
+                             double min_dt_gain = 1.2) {
   ImpactSpec s;
   // The schemes were validated on the linear pad (issue 8); on the densifying one the spin after
   // this impact moves by 4 % (0.61 of 15.6 rad/s): issue 35 re-judges them there.
@@ -167,18 +221,20 @@ void expect_impact_unchanged(const std::function<void(ImpactSpec&)>& faster) {
   ASSERT_GT(exact.final_spin_rad_s.norm(), 1.0);
   EXPECT_LT((fast.final_spin_rad_s - exact.final_spin_rad_s).norm(),
             0.01 * exact.final_spin_rad_s.norm());
-  EXPECT_GT(fast.dt_mean_s, 1.2 * exact.dt_mean_s);
+  EXPECT_GT(fast.dt_mean_s, min_dt_gain * exact.dt_mean_s);
 }
 
 // The pad spheres' moments of inertia scaled, their mass true. The scale reaches the spheres:
-// their rotation no longer sets the step.
+// their rotation no longer sets the step. Since issue 30 the rotational bound no longer charges a
+// bond's normal stiffness to a sphere's turning (it acts through the centre), so the exact
+// scheme's step is already larger and the scale gains only 9-12 % (it gained over 20 % before).
 TEST(PadInertiaScaling, PadTestModulusIsUnchanged) {
   expect_pad_test_modulus_unchanged(
-      "inertia x4", [](PadTestSpec& t) { t.pad.rotational_inertia_scale = 4.0; }, 1.2);
+      "inertia x4", [](PadTestSpec& t) { t.pad.rotational_inertia_scale = 4.0; }, 1.05);
 }
 
 TEST(PadInertiaScaling, OneStoneImpactIsUnchangedWithALargerStep) {
-  expect_impact_unchanged([](ImpactSpec& s) { s.pad.rotational_inertia_scale = 4.0; });
+  expect_impact_unchanged([](ImpactSpec& s) { s.pad.rotational_inertia_scale = 4.0; }, 1.05);
 }
 
 // The step safety factor raised from 0.5 to 0.8, so that omega dt stays within 1.6 (central

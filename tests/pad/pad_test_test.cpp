@@ -162,13 +162,20 @@ TEST(PadTest, DensifyingHardHoldsAtOneMegapascal) {
 }
 
 // Tension stays linear: the small-strain closed form of the same springs.
-TEST(PadTest, DensifyingPadIsLinearInTension) {
+// Without its stretch limit the densifying pad is linear in tension (its closed form); with the
+// presets' (0.65 r) the 1-D tension test, which pulls the stack to some twice its thickness's
+// worth of bond stretch, stiffens it well beyond that.
+TEST(PadTest, DensifyingPadIsLinearInTensionWithoutItsStretchLimit) {
   PadTestSpec s = quick("soft");
   s.compression = false;
+  s.pad.stretch_limit_fraction = 0.0;
   const PadTestResult r = pad_test(s);
   ASSERT_TRUE(r.tension);
   EXPECT_NEAR(r.tension->modulus_N_per_mm3 / r.closed_form.tension_N_per_mm3, 1.0, 0.02);
   EXPECT_GT(r.tension->r_squared, 0.999);
+  const PadTestResult stiffened = pad_test(quick("soft"));
+  ASSERT_TRUE(stiffened.tension);
+  EXPECT_GT(stiffened.tension->modulus_N_per_mm3, 1.5 * r.tension->modulus_N_per_mm3);
 }
 
 TEST(PadTest, NaturalPeriodOfOneSphereBetweenPlatens) {

@@ -330,8 +330,10 @@ std::vector<std::uint64_t> pad_patch(const RunConfig& c) {
           squeeze_pad(c, scenario::PadCompression::kDensifying, 0.2)};
 }
 
+// Changed by issue 30: a bond's rotational time-step bound puts its normal and shear stiffness
+// on their own directions (dynamics::add_lever_spring with a normal), so the step differs.
 TEST(PinnedTrajectory, PadPatchSqueezed) {
-  expect_pinned({0x13a505c497d1df0f, 0x35502ccce4cacebf}, pad_patch);
+  expect_pinned({0x61a4c342987207dd, 0x479f7601b5761958}, pad_patch);
 }
 
 // ---- 4. a short box test on a 25-clump bed --------------------------------------------------
@@ -493,8 +495,9 @@ std::vector<std::uint64_t> asperity_break(const RunConfig& c) {
   return {canonical_state_hash(w)};
 }
 
+// Changed by issue 30, as PadPatchSqueezed.
 TEST(PinnedTrajectory, AsperityBondBreaks) {
-  expect_pinned({0xd696f7a2c2a5c48f}, asperity_break);
+  expect_pinned({0x7540233d8164d044}, asperity_break);
 }
 
 }  // namespace
