@@ -115,6 +115,8 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
         {"sleeper_ballast_contacts_max_load", c.sleeper_ballast_contacts_max},
         {"sleeper_ballast_force_kN", 1e-3 * c.sleeper_ballast_force_N},
         {"sleeper_ballast_load_fraction", c.sleeper_ballast_load_fraction()},
+        {"sleeper_rim_contacts_max_load", c.sleeper_rim_contacts_max},
+        {"sleeper_rim_load_fraction", c.sleeper_rim_load_fraction()},
         {"base_loaded_fraction_min_load", c.base_loaded_fraction_min},
         {"base_loaded_fraction_max_load", c.base_loaded_fraction_max},
     };
@@ -266,6 +268,10 @@ void write_results(const std::filesystem::path& file, const spec::JobSpec& spec,
             "N");
   cyc.write("sleeper_ballast_load_fraction",
             column(c, [](auto& r) { return r.sleeper_ballast_load_fraction(); }), "1");
+  cyc.write("sleeper_rim_contacts_max_load",
+            column(c, [](auto& r) { return double(r.sleeper_rim_contacts_max); }), "1");
+  cyc.write("sleeper_rim_load_fraction",
+            column(c, [](auto& r) { return r.sleeper_rim_load_fraction(); }), "1");
   cyc.write("base_loaded_fraction_min_load",
             column(c, [](auto& r) { return r.base_loaded_fraction_min; }), "1");
   cyc.write("base_loaded_fraction_max_load",

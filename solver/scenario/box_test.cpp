@@ -226,11 +226,15 @@ void BoxTest::interface_counts(int& particles, int& contacts) const {
   particles = static_cast<int>(touching.size());
 }
 
-void BoxTest::sleeper_ballast_load(int& contacts, double& force_N) const {
-  contacts = 0;
-  force_N = 0.0;
+void BoxTest::sleeper_ballast_load(int& contacts, double& force_N, int& rim_contacts,
+                                   double& rim_force_N) const {
+  contacts = rim_contacts = 0;
+  force_N = rim_force_N = 0.0;
   const auto& bodies = world_.bodies();
   const auto& pebbles = world_.pebbles();
+  const BoxGeometry& g = spec_.box();
+  const double x0 = 0.5 * (g.length_x_m - g.sleeper_x_m), y0 = g.sleeper_y0();
+  const double band = 2.0 * pad_sphere_radius_;  // 0 without a pad: no rim
   // Only the contacts that press the sleeper up (its bottom face and bottom edges: the normal,
   // pebble into wall, points up): the crib stones on its side faces are not under the pad. Their
   // friction carried at most 0.1 % of the peak in the smoke and paper runs, but they made up
@@ -240,6 +244,12 @@ void BoxTest::sleeper_ballast_load(int& contacts, double& force_N) const {
     if (!(c.normal.z() > 0.5)) continue;
     ++contacts;
     force_N -= c.force_on_a.z();  // the sleeper presses the stone down
+    const double edge = std::min({c.point.x() - x0, x0 + g.sleeper_x_m - c.point.x(),
+                                  c.point.y() - y0, y0 + g.sleeper_y_m - c.point.y()});
+    if (band > 0.0 && edge < band) {
+      ++rim_contacts;
+      rim_force_N -= c.force_on_a.z();
+    }
   }
 }
 
@@ -379,7 +389,8 @@ void BoxTest::record_peak_instant(double t) {
   cur_.wall_friction_z_N = -(w[walls_.front].force.z() + w[walls_.back].force.z() +
                              w[walls_.side_y0].force.z() + w[walls_.side_y1].force.z());
   cur_.sleeper_force_at_peak_N = sleeper_force();
-  sleeper_ballast_load(cur_.sleeper_ballast_contacts_max, cur_.sleeper_ballast_force_N);
+  sleeper_ballast_load(cur_.sleeper_ballast_contacts_max, cur_.sleeper_ballast_force_N,
+                       cur_.sleeper_rim_contacts_max, cur_.sleeper_rim_force_N);
   pad_state(cur_.pad_compression_m, cur_.pad_max_overlap_ratio, cur_.pad_sleeper_overlap_ratio,
             cur_.pad_lattice_overlap_ratio);
   {
@@ -711,11 +722,14 @@ BoxTestOutcome BoxTest::run(const BoxTestControl& control) {
       record_.warnings.push_back(
           "pad bypassed: in cycle " + std::to_string(worst->cycle) + ", " +
           std::to_string(worst->sleeper_ballast_contacts_max) +
-          " ballast contacts on the sleeper itself (stones through the pad) carried " +
+          " ballast contacts on the sleeper itself carried " +
           std::to_string(worst->sleeper_ballast_force_N * 1e-3) + " kN of the " +
-          std::to_string(worst->sleeper_force_at_peak_N * 1e-3) +
-          " kN peak; K and the settlement then describe the bed under a rigid face more than "
-          "the pad (per cycle: sleeper_ballast_load_fraction)");
+          std::to_string(worst->sleeper_force_at_peak_N * 1e-3) + " kN peak (" +
+          std::to_string(worst->sleeper_rim_force_N * 1e-3) + " kN of it on " +
+          std::to_string(worst->sleeper_rim_contacts_max) +
+          " at the base's rim, beside the pad; the rest through it); K and the settlement then "
+          "describe the bed under a rigid face more than the pad (per cycle: "
+          "sleeper_ballast_load_fraction, sleeper_rim_load_fraction)");
     }
   }
   if (record_.pad_peak_overlap_ratio > 1.0 &&
@@ -739,7 +753,7 @@ namespace {
 // the builds that ran the segments.
 // 10: CycleRecord::pad_sleeper_overlap_ratio; 11: the settlement counts from the seated position;
 // 12: the load under the base (CycleRecord::base_loaded_fraction_*, BoxTestRecord::base_*)
-constexpr std::uint32_t kBoxStateVersion = 12;
+constexpr std::uint32_t kBoxStateVersion = 13;
 
 void put_series(io::ByteWriter& w, const TimeSeries& s) {
   w.put_vector(s.t_s);

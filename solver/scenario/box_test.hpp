@@ -69,6 +69,11 @@ struct CycleRecord {
   // they carry. With a pad these stones came through it, and that share of the load bypasses it.
   int sleeper_ballast_contacts_max = 0;
   double sleeper_ballast_force_N = 0.0;
+  // The part of it at the base's rim (contacts within one pad-sphere diameter of the base's
+  // edge; with a pad only): a stone beside the pad bearing on the sleeper's bottom edge, not one
+  // through the pad. In the smoke box of seed 2 every bypass was one such stone.
+  int sleeper_rim_contacts_max = 0;
+  double sleeper_rim_force_N = 0.0;
   // That load over the sleeper's at the peak (about 1 without a pad: the stones carry it all,
   // less the crib's friction on the side faces).
   // At the peak and at the cycle's end: the share of the sleeper's base that carries load
@@ -76,6 +81,9 @@ struct CycleRecord {
   double base_loaded_fraction_max = 0.0, base_loaded_fraction_min = 0.0;
   double sleeper_ballast_load_fraction() const {
     return sleeper_force_at_peak_N > 0.0 ? sleeper_ballast_force_N / sleeper_force_at_peak_N : 0.0;
+  }
+  double sleeper_rim_load_fraction() const {
+    return sleeper_force_at_peak_N > 0.0 ? sleeper_rim_force_N / sleeper_force_at_peak_N : 0.0;
   }
 };
 
@@ -235,7 +243,8 @@ class BoxTest {
   void take_bond_utilisation();
   double estimate_sleeper_stiffness() const;
   void interface_counts(int& particles, int& contacts) const;
-  void sleeper_ballast_load(int& contacts, double& force_N) const;
+  void sleeper_ballast_load(int& contacts, double& force_N, int& rim_contacts,
+                            double& rim_force_N) const;
   BaseLoad base_load() const;
   void pad_state(double& compression, double& max_overlap_ratio, double& sleeper_overlap_ratio,
                  double& lattice_overlap_ratio) const;

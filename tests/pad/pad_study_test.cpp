@@ -68,8 +68,11 @@ IndentationSpec indentation(const char* pad, const char* stone, StoneUnderPadSpe
 // pass the top one's plane. (With linear tension the stone was through by 2 kN, the bonded
 // spheres 3 r apart.) The dent of at most 0.6 t is not met: this dent is 0.95 t.
 TEST(PadStudy, OneStoneCornerFirstAtFiveKilonewtonsStaysOffTheSleeper) {
-  const IndentationSpec spec =
+  IndentationSpec spec =
       indentation("soft", "ballast-01", StoneUnderPadSpec::Facing::kCorner, 5000.0);
+  // 18 x 18 spheres (59 x 50 mm) hold the corner's dent as the study's 26 x 26 do (8.29 mm
+  // there) at half the cost.
+  spec.patch_columns = spec.patch_rows = 18;
   const IndentationResult r = indent_pad(spec);
   const double t = pad_thickness_m(spec.pad);
   EXPECT_TRUE(r.reached_max_force);

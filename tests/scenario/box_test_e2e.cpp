@@ -232,6 +232,7 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   for (const auto& c : none.summary.at("cycles")) {
     EXPECT_GE(c.at("sleeper_ballast_contacts_max_load").get<int>(), 1) << c.dump();
     EXPECT_NEAR(c.at("sleeper_ballast_load_fraction").get<double>(), 1.0, 0.01) << c.dump();
+    EXPECT_EQ(c.at("sleeper_rim_contacts_max_load").get<int>(), 0) << c.dump();
   }
   EXPECT_FALSE(warned_in(none.summary, "pad bypassed:"));
   bool bypassed = false;
@@ -239,6 +240,10 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
     const double share = c.at("sleeper_ballast_load_fraction").get<double>();
     EXPECT_GE(share, 0.0) << c.dump();
     EXPECT_EQ(share > 0.0, c.at("sleeper_ballast_contacts_max_load").get<int>() > 0) << c.dump();
+    // The rim's part is part of it.
+    EXPECT_LE(c.at("sleeper_rim_load_fraction").get<double>(), share + 1e-12) << c.dump();
+    EXPECT_LE(c.at("sleeper_rim_contacts_max_load").get<int>(),
+              c.at("sleeper_ballast_contacts_max_load").get<int>());
     bypassed = bypassed || share > 0.05;
   }
   EXPECT_EQ(warned("pad bypassed:"), bypassed);
