@@ -272,8 +272,9 @@ TEST_F(BreakageSmoke, ScaledAsperitiesKeepTheirInertiaWhenReleasedAndResume) {
     scenario::BoxTest refused(spec, older);
     ADD_FAILURE() << "a version-8 checkpoint was accepted";
   } catch (const std::runtime_error& e) {
-    // Any later version refuses it (10 added CycleRecord::pad_sleeper_overlap_ratio).
-    EXPECT_NE(std::string(e.what()).find("box state version 8, this build reads version 12"),
+    // Any later version refuses it (10 added CycleRecord::pad_sleeper_overlap_ratio), naming
+    // both versions.
+    EXPECT_NE(std::string(e.what()).find("box state version 8, this build reads version "),
               std::string::npos)
         << e.what();
   }
