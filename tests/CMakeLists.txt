@@ -37,8 +37,8 @@ endforeach()
 # TinyWithoutAndWithSoftPad 68, RunsAndReportsBreaksWithoutAndWithPad 41, SmokeWithoutPad 21,
 # DensifyingHardHoldsAtOneMegapascal 19, TwoWorkersDrainTwentyJobsEachRunOnce 15, PresetTimings
 # 15, ScaledAsperitiesKeepTheirInertiaWhenReleasedAndResume 14, DensifyingSoftHoldsAtOneMegapascal
-# 12, HeadDeadlineAndLimits 10; OneStoneCornerFirstAtFiveKilonewtonsStaysOffTheSleeper 80 beside
-# three other runs). A name that no longer exists is skipped, not an error.
+# 12, HeadDeadlineAndLimits 10; OneStoneCornerFirstAtFiveKilonewtonsStaysOffTheSleeper 15 alone;
+# TinyWithoutAndWithSoftPad 162 alone since the working pad, issue 30). A name that no longer exists is skipped, not an error.
 set(BOXDEM_SLOW_TESTS
     BoxTestE2E.TinyWithoutAndWithSoftPad@scenario
     BoxTestE2E.SmokeWithoutPad@scenario
