@@ -173,7 +173,8 @@ TEST(PadTest, DensifyingPadIsLinearInTensionWithoutItsStretchLimit) {
   ASSERT_TRUE(r.tension);
   EXPECT_NEAR(r.tension->modulus_N_per_mm3 / r.closed_form.tension_N_per_mm3, 1.0, 0.02);
   EXPECT_GT(r.tension->r_squared, 0.999);
-  const PadTestResult stiffened = pad_test(quick("soft"));
+  s.pad.stretch_limit_fraction = pad_preset("soft").stretch_limit_fraction;
+  const PadTestResult stiffened = pad_test(s);
   ASSERT_TRUE(stiffened.tension);
   EXPECT_GT(stiffened.tension->modulus_N_per_mm3, 1.5 * r.tension->modulus_N_per_mm3);
 }
