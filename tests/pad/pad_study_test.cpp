@@ -63,15 +63,15 @@ IndentationSpec indentation(const char* pad, const char* stone, StoneUnderPadSpe
 
 // Issue 30's indentation check: a 40 mm library stone, corner first, pressed to 5 kN (some four
 // times the mean stone load under a 40 kN sleeper) into the working soft pad on a rigid sleeper
-// does not reach the sleeper. The lattice holds: bonded spheres stay within their stretch limit
-// (0.65 r, with the linear branch past its knee a little beyond) and the bottom layer does not
-// pass the top one's plane. (With linear tension the stone was through by 2 kN, the bonded
-// spheres 3 r apart.) The issue's dent of at most 0.6 t is not met: this dent is 0.95 t.
+// does not reach the sleeper, and bonded spheres stay about at their stretch limit (0.71 r
+// measured against 0.65 r; the linear branch past the knee lets them a little beyond). The pad
+// before it (knee 0.75, linear tension) let this stone touch the sleeper by 2.0 kN. The issue's
+// dent of at most 0.6 t is not met: this dent is 0.95 t.
 TEST(PadStudy, OneStoneCornerFirstAtFiveKilonewtonsStaysOffTheSleeper) {
   IndentationSpec spec =
       indentation("soft", "ballast-01", StoneUnderPadSpec::Facing::kCorner, 5000.0);
-  // 18 x 18 spheres (59 x 50 mm) hold the corner's dent as the study's 26 x 26 do (8.29 mm
-  // there) at half the cost.
+  // 18 x 18 spheres (59 x 50 mm) give the corner's dent of the study's 26 x 26 (8.26 against
+  // 8.29 mm) at about half the cost (80 against 170 s, both beside other runs).
   spec.patch_columns = spec.patch_rows = 18;
   const IndentationResult r = indent_pad(spec);
   const double t = pad_thickness_m(spec.pad);
