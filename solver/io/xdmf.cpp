@@ -3,6 +3,7 @@
 #include "solver/io/xdmf.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <set>
 #include <stdexcept>
 
@@ -185,6 +186,62 @@ class Writer {
     line(indent, "</Grid>");
   }
 
+  // One hexahedron, corners in the XDMF/VTK order: the bottom face (z = lo) counter-clockwise
+  // seen from above, then the top face above it.
+  void cuboid(const std::string& name, const CuboidSnapshot& c, int indent) {
+    for (int k = 0; k < 3; ++k) {
+      if (!std::isfinite(c.lo[k]) || !std::isfinite(c.hi[k]) || c.lo[k] > c.hi[k]) {
+        throw std::invalid_argument("XDMF cuboid '" + name + "': corners not finite or lo > hi");
+      }
+    }
+    std::string corners;
+    for (const int iz : {0, 1}) {
+      for (const auto& [ix, iy] : {std::pair{0, 0}, {1, 0}, {1, 1}, {0, 1}}) {
+        if (!corners.empty()) corners += ' ';
+        corners.append(format_double(ix ? c.hi[0] : c.lo[0])).append(" ");
+        corners.append(format_double(iy ? c.hi[1] : c.lo[1])).append(" ");
+        corners.append(format_double(iz ? c.hi[2] : c.lo[2]));
+      }
+    }
+    line(indent, "<Grid Name=\"" + xml_escape(name) + "\" GridType=\"Uniform\">");
+    if (c.time) line(indent + 1, "<Time Value=\"" + format_double(*c.time) + "\"/>");
+    line(indent + 1,
+         R"(<Topology TopologyType="Hexahedron" NumberOfElements="1" NodesPerElement="8">)");
+    line(indent + 2, R"(<DataItem Dimensions="1 8" NumberType="Int" Precision="4" Format="XML">)"
+                     "0 1 2 3 4 5 6 7</DataItem>");
+    line(indent + 1, "</Topology>");
+    line(indent + 1, "<Geometry GeometryType=\"XYZ\">");
+    line(indent + 2,
+         R"(<DataItem Dimensions="8 3" NumberType="Float" Precision="8" Format="XML">)" + corners +
+             "</DataItem>");
+    line(indent + 1, "</Geometry>");
+    line(indent, "</Grid>");
+  }
+
+  void cuboids(const CuboidBlock& b, int indent) {
+    if (b.snapshots.empty()) {
+      throw std::invalid_argument("XDMF cuboid block '" + b.name + "' has no snapshots");
+    }
+    if (!b.snapshots[0].time) {
+      if (b.snapshots.size() != 1) {
+        throw std::invalid_argument("XDMF cuboid block '" + b.name +
+                                    "': an untimed snapshot must be the only one");
+      }
+      cuboid(b.name, b.snapshots[0], indent);
+      return;
+    }
+    line(indent, "<Grid Name=\"" + xml_escape(b.name) +
+                     R"(" GridType="Collection" CollectionType="Temporal">)");
+    for (std::size_t i = 0; i < b.snapshots.size(); ++i) {
+      if (!b.snapshots[i].time) {
+        throw std::invalid_argument("XDMF cuboid block '" + b.name +
+                                    "': an untimed snapshot must be the only one");
+      }
+      cuboid(b.name + "_" + std::to_string(i), b.snapshots[i], indent + 1);
+    }
+    line(indent, "</Grid>");
+  }
+
   void line(int indent, const std::string& text) {
     out_.append(static_cast<std::size_t>(indent) * 2, ' ');
     out_ += text;
@@ -257,6 +314,13 @@ std::string xdmf_document(const Group& h5, std::string_view h5_reference,
       w.contacts(series.contacts[i], i, 3);
     }
     w.line(2, "</Grid>");
+  }
+  std::set<std::string> names = {"particles", "contacts"};
+  for (const CuboidBlock& b : series.cuboids) {
+    if (b.name.empty() || !names.insert(b.name).second) {
+      throw std::invalid_argument("XDMF cuboid block name '" + b.name + "' is empty or repeats");
+    }
+    w.cuboids(b, 2);
   }
   w.line(1, "</Domain>");
   w.line(0, "</Xdmf>");

@@ -3,7 +3,9 @@
 // in the HDF5 file and is referenced by path. Shapes and types are read from the HDF5 file while
 // the XML is written, so a sidecar never references a dataset that is missing or the wrong shape.
 #pragma once
+#include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -37,17 +39,35 @@ struct ContactSnapshot {
   std::vector<XdmfField> fields;  // per contact: l rows each
 };
 
+// An axis-aligned cuboid (the box, the sleeper) as one hexahedron. Its eight corners are written
+// into the XML itself: a few numbers that the HDF5 file need not hold.
+struct CuboidSnapshot {
+  std::optional<double> time;  // none: the same at every time
+  std::array<double, 3> lo{};
+  std::array<double, 3> hi{};
+};
+
+// One block of cuboids: either a single snapshot without a time (a grid ParaView shows at every
+// time) or snapshots that all have times (a temporal collection).
+struct CuboidBlock {
+  std::string name;  // as ParaView lists it; not "particles" or "contacts"
+  std::vector<CuboidSnapshot> snapshots;
+};
+
 // Each non-empty list becomes one temporal collection ("particles", "contacts") in the Domain;
-// ParaView offers them as separate blocks with the time steps given here.
+// ParaView offers them as separate blocks with the time steps given here. Each cuboid block
+// follows them under its own name.
 struct XdmfSeries {
   std::vector<ParticleSnapshot> particles;
   std::vector<ContactSnapshot> contacts;
+  std::vector<CuboidBlock> cuboids;
 };
 
 // The XDMF document for `series`, whose datasets live in `h5` (an open file). `h5_reference` is
 // the HDF5 file name as written into the XML, relative to the sidecar's directory (usually just
 // the file name). Throws H5Error for a missing dataset or a wrong shape, std::invalid_argument for
-// a reference that XDMF cannot express (it contains ':').
+// a reference that XDMF cannot express (it contains ':') or a malformed cuboid block (no
+// snapshots, an untimed one among others, a corner not finite or lo above hi, a name repeated).
 std::string xdmf_document(const Group& h5, std::string_view h5_reference, const XdmfSeries& series);
 
 // Opens `h5_path` read-only, builds the document with the HDF5 file referenced relative to the

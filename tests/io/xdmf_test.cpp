@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -200,6 +201,89 @@ TEST(Xdmf, RejectsMissingOrMisshapenDatasets) {
   EXPECT_THROW(xdmf_document(f, "c:results.h5", series), std::invalid_argument);
   EXPECT_THROW(write_xdmf(dir / "x.xdmf", dir / "absent.h5", series), H5Error);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.xdmf"));
+}
+
+// Prints one line per cuboid grid: "<name>|<time or ->|<24 corner coordinates>", after checking
+// that it is one hexahedron 0..7 whose corners follow the XDMF/VTK order (positive volume).
+constexpr const char* kCuboidScript = R"PY(
+import sys
+import xml.etree.ElementTree as ET
+
+def cuboid(grid):
+    topo = grid.find("Topology")
+    assert topo.get("TopologyType") == "Hexahedron" and topo.get("NumberOfElements") == "1"
+    conn = topo.find("DataItem")
+    assert conn.get("Format") == "XML" and conn.get("Dimensions") == "1 8"
+    assert conn.text.split() == [str(i) for i in range(8)]
+    geo = grid.find("Geometry/DataItem")
+    assert geo.get("Format") == "XML" and geo.get("Dimensions") == "8 3"
+    c = [float(v) for v in geo.text.split()]
+    p = [c[3 * i:3 * i + 3] for i in range(8)]
+    d = lambda a, b: [b[k] - a[k] for k in range(3)]
+    u, v, w = d(p[0], p[1]), d(p[0], p[3]), d(p[0], p[4])
+    n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+    assert sum(n[k] * w[k] for k in range(3)) > 0, "bottom face must turn towards the top"
+    t = grid.find("Time")
+    print("%s|%s|%s" % (grid.get("Name"), t.get("Value") if t is not None else "-",
+                        " ".join(geo.text.split())))
+
+domain = ET.parse(sys.argv[1]).getroot().find("Domain")
+for grid in domain.findall("Grid"):
+    if grid.get("Name") in ("particles", "contacts"):
+        continue
+    if grid.get("GridType") == "Collection":
+        assert grid.get("CollectionType") == "Temporal"
+        for g in grid.findall("Grid"):
+            cuboid(g)
+    else:
+        cuboid(grid)
+)PY";
+
+TEST(Xdmf, CuboidsAreInlineHexahedra) {
+  TempDir dir;
+  if (!test::have_system_python()) GTEST_SKIP() << "no " << test::kSystemPython;
+  const auto h5 = dir / "results.h5";
+  XdmfSeries series = write_snapshots(h5);
+  series.cuboids = {
+      {"box", {{std::nullopt, {0, 0, 0}, {0.3, 0.7, 0.45}}}},
+      {"sleeper",
+       {{0.25, {0, 0.225, 0.3}, {0.3, 0.475, 0.45}}, {0.5, {0, 0.225, 0.29}, {0.3, 0.475, 0.44}}}}};
+  const File f = File::open(h5);
+  const auto xdmf = dir / "cuboids.xdmf";
+  std::ofstream(xdmf) << xdmf_document(f, "results.h5", series);
+  const test::ProcessResult r = test::run_python(dir.path(), kCuboidScript, {xdmf.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output,
+            "box|-|0 0 0 0.3 0 0 0.3 0.7 0 0 0.7 0 0 0 0.45 0.3 0 0.45 0.3 0.7 0.45 0 0.7 0.45\n"
+            "sleeper_0|0.25|0 0.225 0.3 0.3 0.225 0.3 0.3 0.475 0.3 0 0.475 0.3 "
+            "0 0.225 0.45 0.3 0.225 0.45 0.3 0.475 0.45 0 0.475 0.45\n"
+            "sleeper_1|0.5|0 0.225 0.29 0.3 0.225 0.29 0.3 0.475 0.29 0 0.475 0.29 "
+            "0 0.225 0.44 0.3 0.225 0.44 0.3 0.475 0.44 0 0.475 0.44\n");
+
+  const auto refused = [&](XdmfSeries s) {
+    EXPECT_THROW(xdmf_document(f, "results.h5", s), std::invalid_argument);
+  };
+  XdmfSeries bad = series;
+  bad.cuboids[1].snapshots[1].time.reset();  // an untimed snapshot among timed ones
+  refused(bad);
+  bad = series;
+  bad.cuboids[0].snapshots.push_back(bad.cuboids[0].snapshots[0]);  // two untimed
+  refused(bad);
+  bad = series;
+  bad.cuboids[0].snapshots.clear();
+  refused(bad);
+  bad = series;
+  bad.cuboids[0].snapshots[0].hi[2] = -1.0;  // lo above hi
+  refused(bad);
+  bad = series;
+  bad.cuboids[0].snapshots[0].lo[0] = std::nan("");
+  refused(bad);
+  bad = series;
+  bad.cuboids[1].name = "box";
+  refused(bad);
+  bad = series;
+  bad.cuboids[1].name = "particles";
+  refused(bad);
 }
 
 TEST(Xdmf, Escape) {
