@@ -53,9 +53,12 @@ stop_service() {
 
 submit() {  # label body -> appends the campaign id to $OUT/label.id
   local label=$1 body=$2 id
-  id=$(curl -sf -X POST "$B/v1/campaigns" -H 'Content-Type: application/json' \
-       -H "Idempotency-Key: validation-$(printf %s "$body" | sha256sum | cut -c1-32)" -d "$body" |
-       jq -r .id)
+  local resp
+  # The key is derived from the body: an edited body is a new campaign, never a 422.
+  resp=$(curl --fail-with-body -sS -X POST "$B/v1/campaigns" -H 'Content-Type: application/json' \
+         -H "Idempotency-Key: validation-$(printf %s "$body" | sha256sum | cut -c1-32)" -d "$body") ||
+    { echo "campaign $label refused: $resp" >&2; return 1; }
+  id=$(jq -r .id <<<"$resp")
   echo "$id" >> "$OUT/$label.id"
   echo "campaign $label: $id"
 }
@@ -63,7 +66,7 @@ submit() {  # label body -> appends the campaign id to $OUT/label.id
 wait_for() {  # campaign id
   local c state
   while true; do
-    c=$(curl -sf "$B/v1/campaigns/$1")
+    c=$(curl --fail-with-body -sS "$B/v1/campaigns/$1") || { echo "$c" >&2; return 1; }
     state=$(jq -r .state <<<"$c")
     echo "$(date +%T) $1 $state $(jq -c .counts <<<"$c")"
     [[ $state == queued || $state == running ]] || break
@@ -77,13 +80,15 @@ fetch() {  # label: every box test of the label's campaigns ($OUT/label.id, one 
   dir=$OUT/$label
   mkdir -p "$dir"
   while read -r id; do
-    curl -sf "$B/v1/campaigns/$id" > "$dir/campaign_$id.json"
+    curl --fail-with-body -sS -o "$dir/campaign_$id.json" "$B/v1/campaigns/$id" ||
+      { cat "$dir/campaign_$id.json" >&2; return 1; }
     jq -r '.jobs[] | select(.kind == "box_test" and .state == "succeeded") | "\(.id) \(.variant) \(.seed)"' \
        "$dir/campaign_$id.json" |
     while read -r j v s; do
-      curl -sf "$B/v1/jobs/$j" > "$dir/${v}_seed$s.job.json"
-      curl -sf "$B/v1/jobs/$j/summary" > "$dir/${v}_seed$s.summary.json"
-      curl -sf -o "$dir/${v}_seed$s.h5" "$B/v1/jobs/$j/result"
+      for f in job.json:"" summary.json:/summary h5:/result; do  # a problem JSON is shown, never kept
+        curl --fail-with-body -sS -o "$dir/${v}_seed$s.${f%%:*}" "$B/v1/jobs/$j${f#*:}" ||
+          { cat "$dir/${v}_seed$s.${f%%:*}" >&2; rm -f "$dir/${v}_seed$s.${f%%:*}"; exit 1; }
+      done
     done
   done < "$OUT/$label.id"
   echo "fetched $label: $(ls "$dir"/*.h5 | wc -l) results in $dir"
