@@ -66,6 +66,14 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/slow_labels.cmake "${slow_script}")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
              ${CMAKE_CURRENT_BINARY_DIR}/slow_labels.cmake)
 
+# The results file's format marker (no H5MD claim; the checker is written from the H5MD 1.1
+# specification and tests itself) and its XDMF sidecar, checked with Debian's python3-h5py on a
+# `tiny` run of one cycle (about 3 s).
+add_test(NAME ResultsFormat.TinyRunMarkerAndSidecar
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/results/check_results.py run
+                 $<TARGET_FILE:boxdem>)
+set_tests_properties(ResultsFormat.TinyRunMarkerAndSidecar PROPERTIES LABELS results TIMEOUT 120)
+
 if(BOXDEM_BENCH)
   add_subdirectory(bench)
 endif()

@@ -21,6 +21,7 @@
 #include "service/store/sqlite.hpp"
 #include "solver/core/error.hpp"
 #include "solver/core/fnv.hpp"
+#include "solver/scenario/results_xdmf.hpp"
 #include "solver/spec/json_schema.hpp"
 
 namespace boxdem::service::api {
@@ -668,7 +669,9 @@ struct Server::Impl {
     write_json(res, 200, summary->second.dump());
   }
 
-  void get_result(const httplib::Request& req, httplib::Response& res) {
+  // The result file of a succeeded box test (404, 409 otherwise), and the name its download
+  // carries without the extension: the job's id.
+  std::pair<std::string, std::filesystem::path> finished_result(const httplib::Request& req) {
     const std::string id = checked_id(req, "job", "job");
     auto job = store.get_job(id);
     if (!job) reject(404, "not-found", "Not found", "no job with this id");
@@ -679,7 +682,38 @@ struct Server::Impl {
       reject(409, "not-finished", "Conflict",
              "the job is " + job->state + "; its result exists once it has succeeded");
     }
-    const auto path = data_dir.result_file(job->id, *job->result_attempt_id);
+    return {job->id, data_dir.result_file(job->id, *job->result_attempt_id)};
+  }
+
+  // `format`: absent or `h5` for the HDF5 file, `xdmf` for the XDMF view of it.
+  static std::string result_format(const httplib::Request& req) {
+    if (!req.has_param("format")) return "h5";
+    const std::string detail = "must be given once, as h5 or xdmf";
+    const std::string f = req.get_param_value("format");
+    if (req.get_param_value_count("format") != 1 || (f != "h5" && f != "xdmf")) {
+      reject(400, "bad-parameter", "Bad request", "format: " + detail,
+             json::array({{{"parameter", "format"}, {"detail", detail}}}));
+    }
+    return f;
+  }
+
+  // The XDMF view, made from the file on each request: its HDF5 references name the file as
+  // its download is called (`<id>.h5`, not the attempt's internal name), so that the two
+  // downloads side by side open in ParaView.
+  void get_result_xdmf(const httplib::Request& req, httplib::Response& res) {
+    const auto [id, path] = finished_result(req);
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      write_problem(res, {500, "result-missing", "Server error", "the result file is missing"});
+      return;
+    }
+    res.status = 200;
+    res.set_header("Content-Disposition", "attachment; filename=\"" + id + ".xdmf\"");
+    res.set_content(scenario::results_xdmf(path, id + ".h5"), "application/xml");
+  }
+
+  void get_result(const httplib::Request& req, httplib::Response& res) {
+    const auto [id, path] = finished_result(req);
     auto file = std::make_shared<std::ifstream>(path, std::ios::binary);
     std::error_code ec;
     const auto size = std::filesystem::file_size(path, ec);
@@ -688,7 +722,7 @@ struct Server::Impl {
       return;
     }
     res.status = 200;
-    res.set_header("Content-Disposition", "attachment; filename=\"" + job->id + ".h5\"");
+    res.set_header("Content-Disposition", "attachment; filename=\"" + id + ".h5\"");
     res.set_content_provider(static_cast<size_t>(size), "application/x-hdf5",
                              [file](size_t offset, size_t length, httplib::DataSink& sink) {
                                char buf[64 * 1024];
@@ -1126,8 +1160,15 @@ struct Server::Impl {
     });
     http.Get("/v1/jobs/([^/]+)/summary",
              [this](const Req& req, Res& res) { guarded(res, [&] { get_summary(req, res); }); });
-    http.Get("/v1/jobs/([^/]+)/result",
-             [this](const Req& req, Res& res) { guarded(res, [&] { get_result(req, res); }); });
+    http.Get("/v1/jobs/([^/]+)/result", [this](const Req& req, Res& res) {
+      guarded(res, [&] {
+        if (result_format(req) == "xdmf") {
+          get_result_xdmf(req, res);
+        } else {
+          get_result(req, res);
+        }
+      });
+    });
     http.Post("/v1/shapes", [this](const Req& req, Res& res, const Reader& reader) {
       guarded(res, [&] { post_shape(req, res, reader); });
     });

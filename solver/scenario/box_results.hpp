@@ -1,10 +1,8 @@
-// The box test's results file (HDF5, boxdem's own layout: not H5MD, docs/results.md says why), its
-// XDMF views, and its summary (the JSON contract `boxdem summary`, the service and users rely on).
+// The box test's results file (HDF5, boxdem's own layout: not H5MD, docs/results.md says why) and
+// its summary (the JSON contract `boxdem summary`, the service and users rely on).
 #pragma once
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <string>
-#include <string_view>
 
 #include "solver/scenario/box_test.hpp"
 #include "solver/spec/job_spec.hpp"
@@ -39,13 +37,6 @@ inline constexpr int kResultsFormatVersion = 2;
 // has snapshots, the XDMF sidecar `<file>.xdmf` (results_xdmf with the file's base name).
 void write_results(const std::filesystem::path& file, const spec::JobSpec& spec,
                    const BoxTestRecord& record);
-
-// The XDMF document for a results file: the pebbles and contact network of each snapshot, the
-// box's walls and the sleeper at each snapshot, every HDF5 reference naming `h5_reference` (a
-// name relative to where the document will lie, beside the file: the service gives the name its
-// download carries). Read from the file alone, so it serves files of any format version.
-// Throws io::H5Error or nlohmann::json::exception for a file that is not a box test's results.
-std::string results_xdmf(const std::filesystem::path& file, std::string_view h5_reference);
 
 // The summary stored in a results file.
 nlohmann::json read_results_summary(const std::filesystem::path& file);

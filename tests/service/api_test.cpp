@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <fstream>
 #include <future>
 #include <set>
 
@@ -66,6 +67,37 @@ TEST_F(ApiTest, SubmitPollSummaryDownloadAndETag) {
   EXPECT_EQ(file->get_header_value("Content-Type"), "application/x-hdf5");
   ASSERT_GE(file->body.size(), 8u);
   EXPECT_EQ(file->body.substr(0, 8), std::string("\x89HDF\r\n\x1a\n", 8));  // HDF5 signature
+  EXPECT_EQ(file->get_header_value("Content-Disposition"),
+            "attachment; filename=\"" + id + ".h5\"");
+  EXPECT_EQ(c.Get("/v1/jobs/" + id + "/result?format=h5")->body, file->body);
+
+  // The XDMF view names the file as its download is called, so the two downloads saved under
+  // their Content-Disposition names open together (checked against the HDF5 file with h5py).
+  auto view = c.Get("/v1/jobs/" + id + "/result?format=xdmf");
+  ASSERT_EQ(view->status, 200) << view->body;
+  EXPECT_EQ(view->get_header_value("Content-Type"), "application/xml");
+  EXPECT_EQ(view->get_header_value("Content-Disposition"),
+            "attachment; filename=\"" + id + ".xdmf\"");
+  const fs::path downloads = dir.path() / "downloads";
+  fs::create_directory(downloads);
+  std::ofstream(downloads / (id + ".h5"), std::ios::binary) << file->body;
+  std::ofstream(downloads / (id + ".xdmf")) << view->body;
+  const std::string check = std::string("/usr/bin/python3 ") + BOXDEM_SOURCE_DIR +
+                            "/tests/results/check_results.py xdmf " +
+                            (downloads / (id + ".xdmf")).string() + " " + id + ".h5 > " +
+                            (downloads / "check.txt").string() + " 2>&1";
+  const int check_rc = std::system(check.c_str());
+  std::ifstream check_out(downloads / "check.txt");
+  EXPECT_EQ(check_rc, 0) << std::string((std::istreambuf_iterator<char>(check_out)),
+                                        std::istreambuf_iterator<char>());
+  for (const std::string bad : {"zip", "H5", "", "xdmf&format=h5"}) {
+    auto refused = c.Get("/v1/jobs/" + id + "/result?format=" + bad);
+    ASSERT_EQ(refused->status, 400) << bad;
+    EXPECT_EQ(refused->get_header_value("Content-Type"), "application/problem+json");
+    const json problem = json::parse(refused->body);
+    EXPECT_EQ(problem["errors"][0]["parameter"], "format") << bad;
+    EXPECT_NE(problem["detail"].get<std::string>().find("h5 or xdmf"), std::string::npos);
+  }
 
   // ETag: an unchanged job answers 304 with no body.
   auto first = c.Get("/v1/jobs/" + id);

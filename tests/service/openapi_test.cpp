@@ -97,6 +97,8 @@ TEST(OpenApi, LiveResponsesMatchTheDocumentPython3Jsonschema) {
   rec.get("/v1/jobs?limit=2", "/v1/jobs");
   rec.get("/v1/jobs/" + id + "/summary", "/v1/jobs/{id}/summary");
   rec.get("/v1/jobs/" + id + "/result", "/v1/jobs/{id}/result");
+  rec.get("/v1/jobs/" + id + "/result?format=xdmf", "/v1/jobs/{id}/result");
+  rec.get("/v1/jobs/" + id + "/result?format=zip", "/v1/jobs/{id}/result");  // 400
   rec.get("/v1/campaigns/" + cid, "/v1/campaigns/{id}");
 
   const fs::path samples = dir.path() / "samples.json";
