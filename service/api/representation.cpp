@@ -87,11 +87,84 @@ json job_json(const JobRecord& job, bool with_attempts) {
   return out;
 }
 
-json campaign_json(const CampaignRecord& c) {
+namespace {
+
+const char* const kCampaignJobStates[] = {"queued", "running",    "succeeded",
+                                          "failed", "cancelling", "cancelled"};
+
+bool is_live(const std::string& state) {
+  return state == "queued" || state == "running" || state == "cancelling";
+}
+
+// The campaign's box tests and bed preparations per state, and whether its work has begun.
+struct CampaignTally {
+  std::map<std::string, int64_t> box_tests;
+  std::map<std::string, int64_t> preparations;
+  int64_t total = 0;  // box tests
+  bool started = false;
+};
+
+CampaignTally tally(const CampaignRecord& c) {
+  CampaignTally t;
+  for (const JobRecord& j : c.jobs) {
+    if (j.kind == "box_test") {
+      ++t.box_tests[j.state];
+      ++t.total;
+      t.started = t.started || j.started_at_s.has_value();
+    } else {
+      ++t.preparations[j.state];
+      // A bed prepared before the campaign existed is no work of this campaign's.
+      t.started = t.started || j.state == "running" || j.state == "cancelling" ||
+                  (j.started_at_s && *j.started_at_s >= c.created_at_s);
+    }
+  }
+  return t;
+}
+
+// queued while nothing has started; running while any box test is live; then succeeded (all),
+// partial (some succeeded, the others failed or were cancelled), failed (none succeeded, some
+// failed) or cancelled (all cancelled).
+std::string campaign_state(CampaignTally t) {
+  auto& n = t.box_tests;
+  if (n["queued"] + n["running"] + n["cancelling"] > 0) return t.started ? "running" : "queued";
+  if (n["succeeded"] == t.total) return "succeeded";
+  if (n["succeeded"] > 0) return "partial";
+  if (n["failed"] > 0) return "failed";
+  return "cancelled";
+}
+
+json state_counts(std::map<std::string, int64_t> counts) {
+  json out = json::object();
+  for (const char* s : kCampaignJobStates) out[s] = counts[s];
+  return out;
+}
+
+json campaign_links(const std::string& id) {
+  const std::string self = "/v1/campaigns/" + id;
+  return {{"self", self}, {"cancel", self + "/cancel"}, {"jobs", "/v1/jobs?campaign=" + id}};
+}
+
+// A run's own verdict (docs/results.md, "A valid run"): null when its summary predates it.
+json summary_valid(const json& summary) {
+  const auto v = summary.is_object() ? summary.find("valid") : summary.end();
+  return v != summary.end() && v->is_boolean() ? *v : json(nullptr);
+}
+
+json summary_invalid_reasons(const json& summary) {
+  const auto r = summary.is_object() ? summary.find("invalid_reasons") : summary.end();
+  return r != summary.end() && r->is_array() ? *r : json(nullptr);
+}
+
+}  // namespace
+
+json campaign_json(const CampaignRecord& c, const CampaignView& view) {
   json jobs = json::array();
-  std::map<std::string, int64_t> counts;
-  std::map<std::string, std::vector<json>> summaries_by_variant;
-  std::map<std::string, int64_t> box_tests_by_variant;
+  struct Variant {
+    int64_t jobs = 0, succeeded = 0, invalid = 0;
+    json runs = json::array();
+    std::vector<LabelledSummary> included;
+  };
+  std::map<std::string, Variant> variants;
   for (size_t i = 0; i < c.jobs.size(); ++i) {
     const JobRecord& j = c.jobs[i];
     jobs.push_back({{"id", j.id},
@@ -102,46 +175,63 @@ json campaign_json(const CampaignRecord& c) {
                     {"sample_id", opt(j.sample_id)},
                     {"links", {{"self", "/v1/jobs/" + j.id}}}});
     if (j.kind != "box_test") continue;
-    ++counts[j.state];
-    const std::string variant = j.variant.value_or("");
-    ++box_tests_by_variant[variant];
-    if (j.state == "succeeded" && !c.job_summaries[i].is_null()) {
-      summaries_by_variant[variant].push_back(c.job_summaries[i]);
+    Variant& v = variants[j.variant.value_or("")];
+    ++v.jobs;
+    const json& summary = c.job_summaries[i];
+    const bool done = j.state == "succeeded" && !summary.is_null();
+    const json valid = done ? summary_valid(summary) : json(nullptr);
+    // An unknown verdict (a summary older than the definition) is not a reason to drop a run.
+    const bool included = done && (valid != false || view.include_invalid);
+    v.succeeded += done ? 1 : 0;
+    v.invalid += valid == false ? 1 : 0;
+    v.runs.push_back({{"job_id", j.id},
+                      {"seed", opt(j.seed)},
+                      {"state", j.state},
+                      {"valid", valid},
+                      {"invalid_reasons", done ? summary_invalid_reasons(summary) : json(nullptr)},
+                      {"included", included}});
+    if (included) {
+      v.included.push_back({j.seed ? std::to_string(*j.seed) : j.id, summary});
     }
   }
-  // The campaign's state summarises its box tests: still going while any is.
-  int64_t total = 0;
-  for (const auto& [variant, n] : box_tests_by_variant) total += n;
-  std::string state;
-  if (counts["queued"] + counts["running"] + counts["cancelling"] > 0) {
-    state = counts["running"] + counts["cancelling"] > 0 || counts["succeeded"] > 0 ? "running"
-                                                                                    : "queued";
-  } else if (counts["succeeded"] == total) {
-    state = "succeeded";
-  } else if (counts["failed"] > 0) {
-    state = "failed";
-  } else {
-    state = "cancelled";
-  }
   json results = json::object();
-  for (const auto& [variant, n] : box_tests_by_variant) {
-    const auto& sums = summaries_by_variant[variant];
-    results[variant] = {
-        {"jobs", n}, {"jobs_succeeded", sums.size()}, {"cycles", aggregate_cycles(sums)}};
+  for (auto& [name, v] : variants) {
+    results[name] = {{"jobs", v.jobs},
+                     {"jobs_succeeded", v.succeeded},
+                     {"jobs_invalid", v.invalid},
+                     {"jobs_included", v.included.size()},
+                     {"runs", std::move(v.runs)},
+                     {"cycles", aggregate_cycles(v.included)}};
   }
-  json state_counts = json::object();
-  for (const char* s : {"queued", "running", "succeeded", "failed", "cancelling", "cancelled"}) {
-    state_counts[s] = counts[s];
+  const CampaignTally t = tally(c);
+  return {{"id", c.id},
+          {"name", c.name},
+          {"state", campaign_state(t)},
+          {"created_at", rfc3339(c.created_at_s)},
+          {"request", c.request},
+          {"counts", state_counts(t.box_tests)},
+          {"preparations", state_counts(t.preparations)},
+          {"include_invalid", view.include_invalid},
+          {"jobs", jobs},
+          {"results", results},
+          {"links", campaign_links(c.id)}};
+}
+
+json campaign_list_item_json(const CampaignRecord& c) {
+  const CampaignTally t = tally(c);
+  json variants = json::array();
+  if (c.request.contains("variants") && c.request["variants"].is_object()) {
+    for (const auto& [name, patch] : c.request["variants"].items()) variants.push_back(name);
   }
   return {{"id", c.id},
           {"name", c.name},
-          {"state", state},
+          {"state", campaign_state(t)},
           {"created_at", rfc3339(c.created_at_s)},
-          {"request", c.request},
-          {"counts", state_counts},
-          {"jobs", jobs},
-          {"results", results},
-          {"links", {{"self", "/v1/campaigns/" + c.id}}}};
+          {"variants", variants},
+          {"seeds", c.request.value("seeds", json::array())},
+          {"counts", state_counts(t.box_tests)},
+          {"preparations", state_counts(t.preparations)},
+          {"links", campaign_links(c.id)}};
 }
 
 json Problem::to_json() const {

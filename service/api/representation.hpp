@@ -14,7 +14,16 @@ std::string rfc3339(double unix_s);
 
 // `with_attempts`: the single-job view lists attempts; the list view omits them.
 nlohmann::json job_json(const JobRecord& job, bool with_attempts);
-nlohmann::json campaign_json(const CampaignRecord& campaign);
+
+// How a campaign's statistics are computed: by default only the runs that are valid by
+// docs/results.md ("A valid run"), or every succeeded run.
+struct CampaignView {
+  bool include_invalid = false;
+};
+// The campaign with its jobs, counts and per-variant statistics (service/README.md).
+nlohmann::json campaign_json(const CampaignRecord& campaign, const CampaignView& view = {});
+// One entry of GET /v1/campaigns: state and counts, no jobs or statistics.
+nlohmann::json campaign_list_item_json(const CampaignRecord& campaign);
 
 struct Problem {
   int status = 400;

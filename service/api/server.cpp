@@ -209,6 +209,57 @@ std::string first_error_text(const json& errors) {
          (errors.size() > 1 ? " (and " + std::to_string(errors.size() - 1) + " more)" : "");
 }
 
+[[noreturn]] void bad_parameter(const std::string& name, const std::string& detail) {
+  reject(400, "bad-parameter", "Bad request", name + ": " + detail,
+         json::array({{{"parameter", name}, {"detail", detail}}}));
+}
+
+void check_known_params(const httplib::Request& req, const std::set<std::string>& known) {
+  for (const auto& [name, value] : req.params) {
+    if (!known.count(name)) {
+      reject(400, "bad-parameter", "Bad request", "unknown query parameter " + name,
+             json::array({{{"parameter", name}, {"detail", "unknown parameter"}}}));
+    }
+  }
+}
+
+// The paging parameters every list shares: `limit` 1-200 and `cursor`, the next_cursor
+// ("c" and a row's seq) of the page before. Leaves `limit` and `before_seq` as they are when
+// absent.
+void page_params(const httplib::Request& req, int& limit, std::optional<int64_t>& before_seq) {
+  if (req.has_param("limit")) {
+    const std::string l = req.get_param_value("limit");
+    int v = 0;
+    bool ok = !l.empty() && l.size() <= 4;
+    for (char ch : l) ok = ok && ch >= '0' && ch <= '9';
+    if (ok) v = std::stoi(l);
+    if (!ok || v < 1 || v > kMaxListLimit) {
+      bad_parameter("limit", "must be an integer from 1 to " + std::to_string(kMaxListLimit));
+    }
+    limit = v;
+  }
+  if (req.has_param("cursor")) {
+    const std::string c = req.get_param_value("cursor");
+    bool ok = c.size() >= 2 && c.size() <= 19 && c[0] == 'c';
+    for (size_t i = 1; i < c.size(); ++i) ok = ok && c[i] >= '0' && c[i] <= '9';
+    if (!ok) bad_parameter("cursor", "is not a cursor returned by this API");
+    before_seq = std::stoll(c.substr(1));
+  }
+}
+
+// A page of a list: the first `page` of `rows` (fetched with one more, which tells whether
+// another page exists) and the cursor of the next page, or null.
+template <typename Row, typename Render>
+json page_json(const char* key, const std::vector<Row>& rows, int page, const Render& render) {
+  json items = json::array();
+  for (size_t i = 0; i < rows.size() && static_cast<int>(i) < page; ++i) {
+    items.push_back(render(rows[i]));
+  }
+  json next = nullptr;
+  if (static_cast<int>(rows.size()) > page) next = "c" + std::to_string(rows[page - 1].seq);
+  return {{key, std::move(items)}, {"next_cursor", std::move(next)}};
+}
+
 struct JobCost {
   double cycles = 0;
   double clumps = 0;
@@ -578,64 +629,34 @@ struct Server::Impl {
   }
 
   void list_jobs(const httplib::Request& req, httplib::Response& res) {
-    static const std::set<std::string> known = {"state", "campaign", "name", "limit", "cursor"};
-    for (const auto& [name, value] : req.params) {
-      if (!known.count(name)) {
-        reject(400, "bad-parameter", "Bad request", "unknown query parameter " + name,
-               json::array({{{"parameter", name}, {"detail", "unknown parameter"}}}));
-      }
-    }
-    auto bad = [](const std::string& name, const std::string& detail) {
-      reject(400, "bad-parameter", "Bad request", name + ": " + detail,
-             json::array({{{"parameter", name}, {"detail", detail}}}));
-    };
+    check_known_params(req, {"state", "campaign", "name", "limit", "cursor"});
     JobFilter filter;
     if (req.has_param("state")) {
       const std::string s = req.get_param_value("state");
       bool ok = false;
       for (const char* k : kJobStates) ok = ok || s == k;
-      if (!ok)
-        bad("state", "must be one of queued, running, succeeded, failed, cancelling, cancelled");
+      if (!ok) {
+        bad_parameter("state",
+                      "must be one of queued, running, succeeded, failed, cancelling, cancelled");
+      }
       filter.state = s;
     }
     if (req.has_param("campaign")) {
       const std::string c = req.get_param_value("campaign");
-      if (!is_valid_id(c, "cmp")) bad("campaign", "is not a campaign id");
+      if (!is_valid_id(c, "cmp")) bad_parameter("campaign", "is not a campaign id");
       filter.campaign_id = c;
     }
     if (req.has_param("name")) {
       const std::string n = req.get_param_value("name");
-      if (n.size() > 200) bad("name", "must be at most 200 characters long");
+      if (n.size() > 200) bad_parameter("name", "must be at most 200 characters long");
       filter.name = n;
     }
-    if (req.has_param("limit")) {
-      const std::string l = req.get_param_value("limit");
-      int v = 0;
-      bool ok = !l.empty() && l.size() <= 4;
-      for (char ch : l) ok = ok && ch >= '0' && ch <= '9';
-      if (ok) v = std::stoi(l);
-      if (!ok || v < 1 || v > kMaxListLimit) {
-        bad("limit", "must be an integer from 1 to " + std::to_string(kMaxListLimit));
-      }
-      filter.limit = v;
-    }
-    if (req.has_param("cursor")) {
-      const std::string c = req.get_param_value("cursor");
-      bool ok = c.size() >= 2 && c.size() <= 19 && c[0] == 'c';
-      for (size_t i = 1; i < c.size(); ++i) ok = ok && c[i] >= '0' && c[i] <= '9';
-      if (!ok) bad("cursor", "is not a cursor returned by this API");
-      filter.before_seq = std::stoll(c.substr(1));
-    }
+    page_params(req, filter.limit, filter.before_seq);
     const int page = filter.limit;
     filter.limit = page + 1;  // one more tells whether another page exists
-    auto jobs = store.list_jobs(filter);
-    json items = json::array();
-    json next = nullptr;
-    for (size_t i = 0; i < jobs.size() && static_cast<int>(i) < page; ++i) {
-      items.push_back(job_json(jobs[i], false));
-    }
-    if (static_cast<int>(jobs.size()) > page) next = "c" + std::to_string(jobs[page - 1].seq);
-    write_json(res, 200, json{{"jobs", items}, {"next_cursor", next}}.dump());
+    const auto jobs = store.list_jobs(filter);
+    const auto render = [](const JobRecord& j) { return job_json(j, false); };
+    write_json(res, 200, page_json("jobs", jobs, page, render).dump());
   }
 
   void cancel_job(const httplib::Request& req, httplib::Response& res,
@@ -764,6 +785,18 @@ struct Server::Impl {
         }
       }
     }
+    // `seeds` sets every job's seed: a variant's own would be overridden without a word.
+    json seed_errors = json::array();
+    for (const auto& [variant, patch] : variants.items()) {
+      if (patch.contains("seed")) {
+        seed_errors.push_back(
+            {{"pointer", "/variants/" + spec::json_pointer_escape(variant) + "/seed"},
+             {"detail", "must not be set: the campaign's seeds set each job's seed"}});
+      }
+    }
+    if (!seed_errors.empty()) {
+      reject(422, "validation", "Invalid campaign", first_error_text(seed_errors), seed_errors);
+    }
     if (variants.size() * seeds.size() > kMaxCampaignJobs) {
       reject(422, "validation", "Invalid campaign",
              "a campaign may have at most " + std::to_string(kMaxCampaignJobs) + " jobs");
@@ -863,10 +896,17 @@ struct Server::Impl {
   }
 
   void get_campaign(const httplib::Request& req, httplib::Response& res) {
+    check_known_params(req, {"include_invalid"});
+    CampaignView view;
+    if (req.has_param("include_invalid")) {
+      const std::string v = req.get_param_value("include_invalid");
+      if (v != "true" && v != "false") bad_parameter("include_invalid", "must be true or false");
+      view.include_invalid = v == "true";
+    }
     const std::string id = checked_id(req, "cmp", "campaign");
     auto campaign = store.get_campaign(id);
     if (!campaign) reject(404, "not-found", "Not found", "no campaign with this id");
-    const std::string body = campaign_json(*campaign).dump();
+    const std::string body = campaign_json(*campaign, view).dump();
     const std::string etag = etag_of(body);
     res.set_header("ETag", etag);
     if (req.has_header("If-None-Match") &&
@@ -875,6 +915,36 @@ struct Server::Impl {
       return;
     }
     write_json(res, 200, body);
+  }
+
+  void list_campaigns(const httplib::Request& req, httplib::Response& res) {
+    check_known_params(req, {"name", "limit", "cursor"});
+    CampaignFilter filter;
+    if (req.has_param("name")) {
+      const std::string n = req.get_param_value("name");
+      if (n.size() > 200) bad_parameter("name", "must be at most 200 characters long");
+      filter.name = n;
+    }
+    page_params(req, filter.limit, filter.before_seq);
+    const int page = filter.limit;
+    filter.limit = page + 1;  // one more tells whether another page exists
+    const auto campaigns = store.list_campaigns(filter);
+    write_json(res, 200, page_json("campaigns", campaigns, page, campaign_list_item_json).dump());
+  }
+
+  // Idempotent, unlike a job's cancel: a campaign with nothing left to cancel answers 200 with
+  // its state, since a retried cancel must not read as a failure.
+  void cancel_campaign(const httplib::Request& req, httplib::Response& res,
+                       const httplib::ContentReader& reader) {
+    parse_json_body(req, reader, res, false);  // any body is drained, checked and ignored
+    const std::string id = checked_id(req, "cmp", "campaign");
+    const auto outcome = store.cancel_campaign(id);
+    if (!outcome) reject(404, "not-found", "Not found", "no campaign with this id");
+    auto campaign = store.get_campaign(id);
+    if (!campaign) reject(404, "not-found", "Not found", "no campaign with this id");
+    bool stopping = false;
+    for (const auto& j : campaign->jobs) stopping = stopping || j.state == "cancelling";
+    write_json(res, stopping ? 202 : 200, campaign_json(*campaign).dump());
   }
 
   void health(httplib::Response& res) {
@@ -1177,8 +1247,14 @@ struct Server::Impl {
     http.Post("/v1/campaigns", [this](const Req& req, Res& res, const Reader& reader) {
       guarded(res, [&] { post_campaign(req, res, reader); });
     });
+    http.Get("/v1/campaigns",
+             [this](const Req& req, Res& res) { guarded(res, [&] { list_campaigns(req, res); }); });
     http.Get("/v1/campaigns/([^/]+)",
              [this](const Req& req, Res& res) { guarded(res, [&] { get_campaign(req, res); }); });
+    http.Post("/v1/campaigns/([^/]+)/cancel",
+              [this](const Req& req, Res& res, const Reader& reader) {
+                guarded(res, [&] { cancel_campaign(req, res, reader); });
+              });
     const auto internal = [this](const char* action,
                                  void (Impl::*handler)(const Req&, Res&, const Reader&)) {
       http.Post(std::string("/v1/internal/attempts/([^/]+)/") + action,

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <random>
 #include <regex>
+#include <set>
 
 #include "service/store/sqlite.hpp"
 #include "solver/spec/job_spec.hpp"
@@ -377,25 +378,77 @@ void store_key(Connection& c, const IdempotencyKey& key, int status, const std::
   q.bind(now).run();
 }
 
-std::optional<CampaignRecord> load_campaign(Connection& c, const std::string& id) {
+// A campaign with its box tests and the preparations of the beds they use, whichever submission
+// created those (a bed may be shared with other campaigns and standalone jobs).
+std::optional<CampaignRecord> load_campaign(Connection& c, const std::string& id,
+                                            bool with_summaries) {
   CampaignRecord r;
   {
-    Query q(c.prepare("SELECT id, name, request, created_at FROM campaigns WHERE id = ?"));
+    Query q(c.prepare("SELECT id, name, request, created_at, seq FROM campaigns WHERE id = ?"));
     q.bind(id);
     if (!q.step()) return std::nullopt;
     r.id = q.text(0);
     r.name = q.text(1);
     r.request = json::parse(q.text(2));
     r.created_at_s = q.real(3);
+    r.seq = q.integer(4);
   }
   Query q(c.prepare(std::string("SELECT ") + kJobColumns +
-                    ", summary FROM jobs WHERE campaign_id = ? ORDER BY seq"));
-  q.bind(id);
+                    ", CASE WHEN ?2 THEN summary END FROM jobs WHERE campaign_id = ?1 OR "
+                    "(kind = 'sample' AND sample_id IN (SELECT sample_id FROM jobs "
+                    "WHERE campaign_id = ?1 AND kind = 'box_test')) ORDER BY seq"));
+  q.bind(id).bind(with_summaries ? 1 : 0);
   while (q.step()) {
     r.jobs.push_back(read_job(q));
     r.job_summaries.push_back(parse_or_null(q.opt_text(19)));
   }
   return r;
+}
+
+// Cancels one job as POST /v1/jobs/{id}/cancel does: a queued job at once, a running one by
+// request to its worker.
+CancelOutcome cancel_one(Connection& c, const std::string& id, const std::string& state,
+                         double now) {
+  if (state == "queued") {
+    set_state(c, id, "cancelled", std::nullopt, now);
+    after_terminal(c, id, "cancelled", now);
+    return CancelOutcome::kCancelled;
+  }
+  if (state == "running") {
+    Query q(c.prepare("UPDATE jobs SET state = 'cancelling', updated_at = ? WHERE id = ?"));
+    q.bind(now).bind(id).run();
+    return CancelOutcome::kCancelling;
+  }
+  return state == "cancelling" ? CancelOutcome::kAlreadyCancelling : CancelOutcome::kFinished;
+}
+
+// A bed no live box test waits for any more is not worth preparing: its preparation is
+// cancelled. A running one is also marked failed at once, so that a later submission with the
+// same bed prepares a fresh sample instead of attaching to a preparation that is stopping (and
+// would take its new waiter down with it).
+void release_unwanted_sample(Connection& c, const std::string& sample_id, double now) {
+  {
+    Query q(
+        c.prepare("SELECT 1 FROM jobs WHERE sample_id = ? AND kind = 'box_test' "
+                  "AND state IN ('queued', 'running', 'cancelling') LIMIT 1"));
+    q.bind(sample_id);
+    if (q.step()) return;
+  }
+  std::string prep_id;
+  std::string prep_state;
+  {
+    Query q(
+        c.prepare("SELECT j.id, j.state FROM samples s JOIN jobs j ON j.id = s.job_id "
+                  "WHERE s.id = ? AND s.state = 'preparing'"));
+    q.bind(sample_id);
+    if (!q.step()) return;
+    prep_id = q.text(0);
+    prep_state = q.text(1);
+  }
+  if (cancel_one(c, prep_id, prep_state, now) == CancelOutcome::kCancelling) {
+    Query q(c.prepare("UPDATE samples SET state = 'failed' WHERE id = ? AND state = 'preparing'"));
+    q.bind(sample_id).run();
+  }
 }
 
 // Reads the RETURNING row of a claiming UPDATE (id, kind, spec, sample_id, attempt_count).
@@ -608,7 +661,7 @@ Store::Created Store::create_campaign(const std::string& name, const json& reque
     q.bind(id).bind(name).bind(request.dump()).bind(now).run();
   }
   for (const auto& job : jobs) insert_box_test(*c, job, id, options_.max_infra_failures, now);
-  std::string body = render(*load_campaign(*c, id));
+  std::string body = render(*load_campaign(*c, id, true));
   if (key) store_key(*c, *key, 201, body, id, now);
   tx.commit();
   return {id, std::nullopt, std::move(body)};
@@ -647,22 +700,46 @@ CancelOutcome Store::cancel_job(const std::string& id) {
   auto job = load_job(*c, id);
   if (!job) return CancelOutcome::kNotFound;
   const double now = now_unix_s();
-  CancelOutcome outcome;
-  if (job->state == "queued") {
-    set_state(*c, id, "cancelled", std::nullopt, now);
-    after_terminal(*c, id, "cancelled", now);
-    outcome = CancelOutcome::kCancelled;
-  } else if (job->state == "running") {
-    Query q(c->prepare("UPDATE jobs SET state = 'cancelling', updated_at = ? WHERE id = ?"));
-    q.bind(now).bind(id).run();
-    outcome = CancelOutcome::kCancelling;
-  } else if (job->state == "cancelling") {
-    outcome = CancelOutcome::kAlreadyCancelling;
-  } else {
-    outcome = CancelOutcome::kFinished;
-  }
+  const CancelOutcome outcome = cancel_one(*c, id, job->state, now);
+  if (job->kind == "box_test" && job->sample_id) release_unwanted_sample(*c, *job->sample_id, now);
   tx.commit();
   return outcome;
+}
+
+std::optional<CampaignCancel> Store::cancel_campaign(const std::string& id) {
+  auto c = connection();
+  Transaction tx(*c, Transaction::Mode::kWrite);
+  {
+    Query q(c->prepare("SELECT 1 FROM campaigns WHERE id = ?"));
+    q.bind(id);
+    if (!q.step()) return std::nullopt;
+  }
+  struct Live {
+    std::string id, state;
+    std::optional<std::string> sample_id;
+  };
+  std::vector<Live> live;
+  {
+    Query q(
+        c->prepare("SELECT id, state, sample_id FROM jobs WHERE campaign_id = ? AND "
+                   "kind = 'box_test' AND state IN ('queued', 'running', 'cancelling') "
+                   "ORDER BY seq"));
+    q.bind(id);
+    while (q.step()) live.push_back({q.text(0), q.text(1), q.opt_text(2)});
+  }
+  const double now = now_unix_s();
+  CampaignCancel out;
+  std::set<std::string> samples;
+  for (const auto& job : live) {
+    const CancelOutcome o = cancel_one(*c, job.id, job.state, now);
+    out.cancelled += o == CancelOutcome::kCancelled ? 1 : 0;
+    out.cancelling += o == CancelOutcome::kCancelled ? 0 : 1;
+    if (job.sample_id) samples.insert(*job.sample_id);
+  }
+  // Only once every box test is cancelled can a bed be seen as unwanted.
+  for (const auto& sample : samples) release_unwanted_sample(*c, sample, now);
+  tx.commit();
+  return out;
 }
 
 std::optional<std::pair<std::string, json>> Store::get_summary(const std::string& id) {
@@ -676,7 +753,31 @@ std::optional<std::pair<std::string, json>> Store::get_summary(const std::string
 std::optional<CampaignRecord> Store::get_campaign(const std::string& id) {
   auto c = connection();
   Transaction tx(*c, Transaction::Mode::kRead);
-  return load_campaign(*c, id);
+  return load_campaign(*c, id, true);
+}
+
+std::vector<CampaignRecord> Store::list_campaigns(const CampaignFilter& f) {
+  auto c = connection();
+  Transaction tx(*c, Transaction::Mode::kRead);  // the page and its jobs from one snapshot
+  std::vector<std::string> ids;
+  {
+    Query q(
+        c->prepare("SELECT id FROM campaigns WHERE (?1 IS NULL OR name = ?1) AND "
+                   "(?2 IS NULL OR seq < ?2) ORDER BY seq DESC LIMIT ?3"));
+    q.bind(f.name);
+    if (f.before_seq) {
+      q.bind(*f.before_seq);
+    } else {
+      q.bind_null();
+    }
+    q.bind(f.limit);
+    while (q.step()) ids.push_back(q.text(0));
+  }
+  std::vector<CampaignRecord> out;
+  for (const auto& id : ids) {
+    if (auto r = load_campaign(*c, id, false)) out.push_back(std::move(*r));
+  }
+  return out;
 }
 
 std::optional<SampleRecord> Store::get_sample(const std::string& id) {

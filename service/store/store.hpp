@@ -120,14 +120,30 @@ struct JobFilter {
 
 struct CampaignRecord {
   std::string id;
+  int64_t seq = 0;
   std::string name;
   nlohmann::json request;
   double created_at_s = 0;
-  std::vector<JobRecord> jobs;                // oldest first, samples included
-  std::vector<nlohmann::json> job_summaries;  // parallel to jobs; null unless succeeded box test
+  // Oldest first: the campaign's box tests and the preparations of every bed they use, also
+  // those another submission created (their campaign_id is then another's, or null).
+  std::vector<JobRecord> jobs;
+  // Parallel to jobs; null unless a succeeded box test (and always null in list_campaigns).
+  std::vector<nlohmann::json> job_summaries;
+};
+
+struct CampaignFilter {
+  std::optional<std::string> name;
+  std::optional<int64_t> before_seq;  // cursor: only campaigns older than this
+  int limit = 50;
 };
 
 enum class CancelOutcome { kCancelled, kCancelling, kAlreadyCancelling, kNotFound, kFinished };
+
+// What a campaign cancel did to the campaign's live box tests.
+struct CampaignCancel {
+  int64_t cancelled = 0;   // were queued: cancelled at once
+  int64_t cancelling = 0;  // were running (or already cancelling): their workers stop them
+};
 
 struct Claim {
   std::string job_id;
@@ -205,10 +221,17 @@ class Store {
 
   std::optional<JobRecord> get_job(const std::string& id);
   std::vector<JobRecord> list_jobs(const JobFilter& filter);
+  // Also cancels the preparation of the job's bed when no live box test (of any campaign, or
+  // standalone) waits for it any more.
   CancelOutcome cancel_job(const std::string& id);
+  // Cancels every live box test of the campaign, then each bed preparation they leave unwanted,
+  // in one transaction; nullopt for an unknown campaign. Idempotent.
+  std::optional<CampaignCancel> cancel_campaign(const std::string& id);
   // The stored summary of a succeeded job (null otherwise) and the job's state.
   std::optional<std::pair<std::string, nlohmann::json>> get_summary(const std::string& id);
   std::optional<CampaignRecord> get_campaign(const std::string& id);
+  // Newest first, without summaries.
+  std::vector<CampaignRecord> list_campaigns(const CampaignFilter& filter);
   std::optional<SampleRecord> get_sample(const std::string& id);
   // Box tests queued, running or being cancelled (the queue quota; preparations not counted).
   int64_t unfinished_box_tests();

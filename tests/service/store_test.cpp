@@ -7,7 +7,6 @@
 #include <thread>
 
 #include "harness.hpp"
-#include "service/campaign/aggregate.hpp"
 #include "service/store/store.hpp"
 
 namespace {
@@ -253,27 +252,6 @@ TEST_F(StoreTest, ConcurrentClaimsNeverShareAJob) {
   for (auto& th : threads) th.join();
   EXPECT_EQ(claimed.size(), 60u);
   EXPECT_EQ(std::set<std::string>(claimed.begin(), claimed.end()).size(), 60u);
-}
-
-TEST(CampaignMath, MergePatchThenSeed) {
-  const json base = {
-      {"preset", "tiny"}, {"pad", "soft"}, {"load", {{"max_kN", 40}, {"min_kN", 3}}}};
-  const json spec = campaign_job_spec(base, {{"pad", nullptr}, {"load", {{"max_kN", 20}}}}, 9);
-  EXPECT_EQ(spec,
-            json({{"preset", "tiny"}, {"load", {{"max_kN", 20}, {"min_kN", 3}}}, {"seed", 9}}));
-}
-
-TEST(CampaignMath, MeanSampleStdAndN) {
-  const json a = {{"cycles", {{{"cycle", 1}, {"s", 1.0}}, {{"cycle", 2}, {"s", 2.0}, {"k", 5.0}}}}};
-  const json b = {{"cycles", {{{"cycle", 1}, {"s", 3.0}}, {{"cycle", 2}, {"s", 6.0}}}}};
-  const json out = aggregate_cycles({a, b});
-  ASSERT_EQ(out.size(), 2u);
-  EXPECT_EQ(out[0]["cycle"], 1);
-  EXPECT_DOUBLE_EQ(out[0]["s"]["mean"].get<double>(), 2.0);
-  EXPECT_DOUBLE_EQ(out[0]["s"]["std"].get<double>(), std::sqrt(2.0));  // n - 1 in the divisor
-  EXPECT_EQ(out[0]["s"]["n"], 2);
-  EXPECT_EQ(out[1]["k"]["n"], 1);
-  EXPECT_TRUE(out[1]["k"]["std"].is_null());
 }
 
 }  // namespace
