@@ -68,7 +68,8 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
 
 # The results file's format marker (no H5MD claim; the checker is written from the H5MD 1.1
 # specification and tests itself) and its XDMF sidecar, checked with Debian's python3-h5py on a
-# `tiny` run of one cycle (about 3 s).
+# `tiny` run of one cycle, and opened with ParaView's XDMF Reader where pvpython is installed
+# (2.6 s; 5.4 s with ParaView, on the 2-core machine under load).
 add_test(NAME ResultsFormat.TinyRunMarkerAndSidecar
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/results/check_results.py run
                  $<TARGET_FILE:boxdem>)

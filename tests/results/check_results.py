@@ -6,6 +6,7 @@ usage: check_results.py run BOXDEM     runs a `tiny` box test of one cycle in a 
                                        sub-folder, so a reference with a directory would show)
        check_results.py xdmf XDMF H5   checks an XDMF document against the HDF5 file it must
                                        name, H5 (a base name), lying beside it
+Both open the XDMF with ParaView's XDMF Reader too where /usr/bin/pvpython is installed.
        check_results.py selftest       checks the H5MD checker on files it builds
 
 The results file makes no H5MD claim (docs/results.md says why): no `h5md` group anywhere, since
@@ -338,6 +339,54 @@ def check_xdmf(xdmf_path, h5_name):
           f"{len(snaps)} sleeper positions")
 
 
+# Run by pvpython: prints "time|block|points|cells|first cell type" for every block and time.
+PARAVIEW_SCRIPT = """
+import sys
+from paraview import simple, servermanager
+r = simple.XDMFReader(FileNames=[sys.argv[1]])
+r.UpdatePipelineInformation()
+for t in r.TimestepValues:
+    r.UpdatePipeline(t)
+    d = servermanager.Fetch(r)
+    it = d.NewIterator()
+    it.InitTraversal()
+    while not it.IsDoneWithTraversal():
+        b = it.GetCurrentDataObject()
+        kind = b.GetCellType(0) if b.GetNumberOfCells() else -1
+        print("%r|%s|%d|%d|%d" % (t, it.GetCurrentMetaData().Get(d.NAME()),
+                                  b.GetNumberOfPoints(), b.GetNumberOfCells(), kind))
+        it.GoToNextItem()
+"""
+
+
+def check_paraview(xdmf_path, h5_path, folder):
+    """Where ParaView is installed (Debian's paraview and python3-paraview; not a dependency of
+    the project), its legacy XDMF Reader must open the sidecar: every block at every time."""
+    pvpython = "/usr/bin/pvpython"
+    if not os.path.exists(pvpython):
+        print("check_results: no pvpython, ParaView's reader not tried")
+        return
+    script = os.path.join(folder, "paraview_check.py")
+    with open(script, "w") as out:
+        out.write(PARAVIEW_SCRIPT)
+    got = subprocess.run([pvpython, "--force-offscreen-rendering", script, xdmf_path],
+                         capture_output=True, text=True, cwd="/", timeout=120)
+    rows = sorted(line.split("|") for line in got.stdout.splitlines() if line.count("|") == 4)
+    with h5py.File(h5_path, "r") as f:
+        want = []
+        for k in f["particles"]:
+            t = repr(float(f[f"particles/{k}"].attrs["time"]))
+            pebbles = f[f"particles/{k}/pebble_radius"].shape[0]
+            lines = f[f"connectivity/{k}/line_connectivity"].shape[0]
+            want += [[t, "box", "8", "1", "12"], [t, "sleeper", "8", "1", "12"],  # hexahedra
+                     [t, "particles", str(pebbles), str(pebbles), "2"]]  # a poly-vertex
+            if lines:
+                want.append([t, "contacts", str(2 * lines), str(lines), "4"])  # poly-lines
+    if rows != sorted(want):
+        fail(f"ParaView's XDMF Reader read {rows}, expected {sorted(want)}\n{got.stderr}")
+    print(f"check_results: ParaView's XDMF Reader opens {xdmf_path}: {len(rows)} blocks")
+
+
 def run(boxdem, folder):
     spec = os.path.join(folder, "spec.json")
     with open(spec, "w") as out:
@@ -348,6 +397,7 @@ def run(boxdem, folder):
                    check=True, stdout=subprocess.DEVNULL, cwd=folder)
     check_marker(result)
     check_xdmf(result + ".xdmf", "out.h5")
+    check_paraview(result + ".xdmf", result, folder)
 
 
 def main(argv):
@@ -357,6 +407,9 @@ def main(argv):
             run(argv[2], folder)
     elif len(argv) == 4 and argv[1] == "xdmf":
         check_xdmf(argv[2], argv[3])
+        with tempfile.TemporaryDirectory(prefix="boxdem-results-") as folder:
+            h5 = os.path.join(os.path.dirname(os.path.abspath(argv[2])), argv[3])
+            check_paraview(argv[2], h5, folder)
     elif len(argv) == 2 and argv[1] == "selftest":
         with tempfile.TemporaryDirectory(prefix="boxdem-results-") as folder:
             selftest(folder)
