@@ -83,12 +83,15 @@ TEST(OpenApi, LiveResponsesMatchTheDocumentPython3Jsonschema) {
   rec.post("/v1/campaigns", "/v1/campaigns", R"({"name": "x"})");  // 422
   const std::string cid = json::parse(cr->body)["id"];
   rec.get("/v1/campaigns/" + cid, "/v1/campaigns/{id}");
-  rec.get("/v1/campaigns/cmp_0000000000000000", "/v1/campaigns/{id}");  // 404
-  // Cancel the campaign's jobs so that the worker runs only the first job.
-  const json campaign = json::parse(cr->body);
-  for (const auto& j : campaign["jobs"]) {
-    c.Post("/v1/jobs/" + j["id"].get<std::string>() + "/cancel");
-  }
+  rec.get("/v1/campaigns/cmp_0000000000000000", "/v1/campaigns/{id}");               // 404
+  rec.get("/v1/campaigns/" + cid + "?include_invalid=maybe", "/v1/campaigns/{id}");  // 400
+  rec.get("/v1/campaigns?limit=1", "/v1/campaigns");
+  rec.get("/v1/campaigns?limit=0", "/v1/campaigns");  // 400
+  // Cancel the campaign (and the beds only it waits for) so that the worker runs only the first
+  // job; a second cancel answers as the first.
+  rec.post("/v1/campaigns/" + cid + "/cancel", "/v1/campaigns/{id}/cancel", "");           // 200
+  rec.post("/v1/campaigns/" + cid + "/cancel", "/v1/campaigns/{id}/cancel", "");           // 200
+  rec.post("/v1/campaigns/cmp_0000000000000000/cancel", "/v1/campaigns/{id}/cancel", "");  // 404
   auto worker = start_worker(data);
   const json done = wait_for_job(c, id, kSolverWaitS);
   ASSERT_EQ(done["state"], "succeeded") << done.dump(2);
@@ -100,6 +103,7 @@ TEST(OpenApi, LiveResponsesMatchTheDocumentPython3Jsonschema) {
   rec.get("/v1/jobs/" + id + "/result?format=xdmf", "/v1/jobs/{id}/result");
   rec.get("/v1/jobs/" + id + "/result?format=zip", "/v1/jobs/{id}/result");  // 400
   rec.get("/v1/campaigns/" + cid, "/v1/campaigns/{id}");
+  rec.get("/v1/campaigns/" + cid + "?include_invalid=true", "/v1/campaigns/{id}");
 
   const fs::path samples = dir.path() / "samples.json";
   std::ofstream(samples) << rec.samples().dump();
