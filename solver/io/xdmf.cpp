@@ -222,21 +222,21 @@ class Writer {
     if (b.snapshots.empty()) {
       throw std::invalid_argument("XDMF cuboid block '" + b.name + "' has no snapshots");
     }
-    if (!b.snapshots[0].time) {
-      if (b.snapshots.size() != 1) {
+    const bool timed = b.snapshots[0].time.has_value();
+    for (const CuboidSnapshot& c : b.snapshots) {
+      // A grid without a time is shown at every time, so it cannot share a block with others.
+      if (c.time.has_value() != timed || (!timed && b.snapshots.size() != 1)) {
         throw std::invalid_argument("XDMF cuboid block '" + b.name +
                                     "': an untimed snapshot must be the only one");
       }
+    }
+    if (!timed) {
       cuboid(b.name, b.snapshots[0], indent);
       return;
     }
     line(indent, "<Grid Name=\"" + xml_escape(b.name) +
                      R"(" GridType="Collection" CollectionType="Temporal">)");
     for (std::size_t i = 0; i < b.snapshots.size(); ++i) {
-      if (!b.snapshots[i].time) {
-        throw std::invalid_argument("XDMF cuboid block '" + b.name +
-                                    "': an untimed snapshot must be the only one");
-      }
       cuboid(b.name + "_" + std::to_string(i), b.snapshots[i], indent + 1);
     }
     line(indent, "</Grid>");

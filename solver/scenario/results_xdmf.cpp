@@ -1,3 +1,4 @@
+// The XDMF view of a results file (results_xdmf.hpp), built from what the file records.
 #include "solver/scenario/results_xdmf.hpp"
 
 #include <algorithm>
@@ -48,7 +49,7 @@ std::string results_xdmf(const std::filesystem::path& file, std::string_view h5_
   for (const Instant& at : instants) {
     const std::string p = "/particles/" + at.label, c = "/connectivity/" + at.label;
     series.particles.push_back({at.t_s, p + "/pebble_position", p + "/pebble_radius", {}});
-    // A Polyline of no lines is not a grid ParaView reads; a network without contacts is left out.
+    // A snapshot without contacts has no network to draw, so no contacts grid.
     if (f.is_dataset(c + "/line_connectivity") &&
         f.open_dataset(c + "/line_connectivity").rows() > 0) {
       series.contacts.push_back(
