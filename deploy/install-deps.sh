@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
 # Installs boxdem's build and test dependencies from Debian's packages. Idempotent: only what is
 # missing is installed, so a machine that has everything does no network work at all.
-# Usage: deploy/install-deps.sh [--with-python]   (--with-python adds h5py/matplotlib for plots)
+# Usage: deploy/install-deps.sh [--with-python] [--with-browser]
+#   --with-python  adds matplotlib (tools/validation/plots.py)
+#   --with-browser adds chromium, for the web page's headless-browser test (deploy/test.sh)
 set -euo pipefail
 
 pkgs=(build-essential cmake pkg-config libeigen3-dev libsqlite3-dev sqlite3 libcpp-httplib-dev
       nlohmann-json3-dev libhdf5-dev hdf5-tools libgtest-dev libgmock-dev curl jq
-      python3 python3-h5py python3-numpy python3-jsonschema)
-if [[ "${1:-}" == "--with-python" ]]; then pkgs+=(python3-matplotlib); fi
+      python3 python3-h5py python3-numpy python3-jsonschema librsvg2-bin)
+for arg in "$@"; do
+  case "$arg" in
+    --with-python) pkgs+=(python3-matplotlib) ;;
+    --with-browser) pkgs+=(chromium) ;;
+    *) echo "install-deps: unknown option $arg" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${pkgs[@]}"; do

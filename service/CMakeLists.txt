@@ -7,6 +7,19 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${BOXDEM_BATCH_TE
 file(READ ${BOXDEM_BATCH_TEMPLATE_FILE} BOXDEM_BATCH_TEMPLATE)
 configure_file(executor/batch_template.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/batch_template.cpp @ONLY)
 list(APPEND BOXDEM_SERVICE_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/batch_template.cpp)
+# The web page's assets, compiled in like the schemas.
+file(GLOB BOXDEM_WEB_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/*.html
+     ${CMAKE_CURRENT_SOURCE_DIR}/web/*.js ${CMAKE_CURRENT_SOURCE_DIR}/web/*.css)
+set(BOXDEM_WEB_GEN ${CMAKE_CURRENT_BINARY_DIR}/embedded_web.cpp)
+add_custom_command(
+  OUTPUT ${BOXDEM_WEB_GEN}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${BOXDEM_WEB_GEN} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/web
+          "-DGLOBS=*.html|*.js|*.css" -DNS=boxdem::web -DHEADER=service/web/embedded.hpp
+          -P ${CMAKE_SOURCE_DIR}/schemas/embed.cmake
+  DEPENDS ${BOXDEM_WEB_FILES} ${CMAKE_SOURCE_DIR}/schemas/embed.cmake
+  COMMENT "Embedding the web page"
+  VERBATIM)
+list(APPEND BOXDEM_SERVICE_SOURCES ${BOXDEM_WEB_GEN})
 if(BOXDEM_SERVICE_SOURCES)
   add_library(boxdem_service STATIC ${BOXDEM_SERVICE_SOURCES})
   set(scope PUBLIC)

@@ -2,7 +2,7 @@
 find_package(GTest REQUIRED CONFIG)
 include(GoogleTest)
 
-set(BOXDEM_TESTS_NEEDING_BINARY service cli e2e scenario)
+set(BOXDEM_TESTS_NEEDING_BINARY service cli e2e scenario report)
 
 function(boxdem_test_dir dir)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
@@ -74,6 +74,14 @@ add_test(NAME ResultsFormat.TinyRunMarkerAndSidecar
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/results/check_results.py run
                  $<TARGET_FILE:boxdem>)
 set_tests_properties(ResultsFormat.TinyRunMarkerAndSidecar PROPERTIES LABELS results TIMEOUT 120)
+
+# The web page in headless chromium (deploy/install-deps.sh --with-browser): a tiny two-seed
+# campaign, the jobs list, a job page and the campaign page, figures counted against their data,
+# and the token prompt. Screenshots land in the build folder's tests/web.
+add_test(NAME WebPage.HeadlessBrowserDrawsJobAndCampaign
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/page_test.sh $<TARGET_FILE:boxdem>
+                 ${CMAKE_CURRENT_BINARY_DIR}/web)
+set_tests_properties(WebPage.HeadlessBrowserDrawsJobAndCampaign PROPERTIES LABELS web TIMEOUT 600)
 
 if(BOXDEM_BENCH)
   add_subdirectory(bench)

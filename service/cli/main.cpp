@@ -17,7 +17,9 @@ struct Command {
 
 constexpr Command kCommands[] = {
     {"run", boxdem::cli::cmd_run, "run a box test: boxdem run SPEC.json -o OUT.h5 [--resume]"},
-    {"summary", boxdem::cli::cmd_summary, "print a results file's summary as JSON"},
+    {"summary", boxdem::cli::cmd_summary,
+     "a results file's summary: JSON, or --table / --csv per cycle"},
+    {"plot", boxdem::cli::cmd_plot, "the paper's figures of runs: boxdem plot RUN.h5... -o DIR"},
     {"prepare", boxdem::cli::cmd_prepare,
      "prepare a ballast bed: boxdem prepare SPEC.json -o sample.h5"},
     {"pad-test", boxdem::cli::cmd_pad_test, "the pad's 1-D compression/tension test"},

@@ -1,4 +1,4 @@
-// `boxdem run` and `boxdem summary`: the box test from the command line, with progress on the
+// `boxdem run`: the box test from the command line, with progress on the
 // terminal, checkpoints (periodic and on SIGTERM/SIGINT) and --resume.
 #include <algorithm>
 #include <csignal>
@@ -163,20 +163,6 @@ int cmd_run(int argc, char** argv) {
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "\nboxdem: " << e.what() << "\n";
-    return 1;
-  }
-}
-
-int cmd_summary(int argc, char** argv) {
-  if (argc != 2 || std::string(argv[1]) == "--help") {
-    std::cerr << "usage: boxdem summary RESULTS.h5\n";
-    return argc == 2 ? 0 : 2;
-  }
-  try {
-    std::cout << read_summary(argv[1]).dump(2) << "\n";
-    return 0;
-  } catch (const std::exception& e) {
-    std::cerr << "boxdem: cannot read a summary from " << argv[1] << ": " << e.what() << "\n";
     return 1;
   }
 }
