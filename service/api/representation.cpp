@@ -92,10 +92,6 @@ namespace {
 const char* const kCampaignJobStates[] = {"queued", "running",    "succeeded",
                                           "failed", "cancelling", "cancelled"};
 
-bool is_live(const std::string& state) {
-  return state == "queued" || state == "running" || state == "cancelling";
-}
-
 // The campaign's box tests and bed preparations per state, and whether its work has begun.
 struct CampaignTally {
   std::map<std::string, int64_t> box_tests;
