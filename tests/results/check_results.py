@@ -369,8 +369,10 @@ def check_paraview(xdmf_path, h5_path, folder):
     script = os.path.join(folder, "paraview_check.py")
     with open(script, "w") as out:
         out.write(PARAVIEW_SCRIPT)
-    got = subprocess.run([pvpython, "--force-offscreen-rendering", script, xdmf_path],
-                         capture_output=True, text=True, cwd="/", timeout=120)
+    # Run from elsewhere, so that the references resolve against the document's folder alone.
+    got = subprocess.run(
+        [pvpython, "--force-offscreen-rendering", script, os.path.abspath(xdmf_path)],
+        capture_output=True, text=True, cwd="/", timeout=120)
     rows = sorted(line.split("|") for line in got.stdout.splitlines() if line.count("|") == 4)
     with h5py.File(h5_path, "r") as f:
         want = []
