@@ -14,6 +14,7 @@
 #include "solver/io/atomic.hpp"
 #include "solver/io/bytes.hpp"
 #include "solver/scenario/asperity.hpp"
+#include "solver/scenario/box_pad.hpp"
 #include "solver/scenario/box_results.hpp"
 #include "solver/scenario/box_test.hpp"
 #include "solver/scenario/sample.hpp"
@@ -274,7 +275,12 @@ RunResult run_box_test(const nlohmann::json& spec_json, const std::filesystem::p
   writing.cycle = writing.cycles_total = spec.cycles;
   writing.sim_time_s = test->world().time();
   rep.report(writing, 1.0, true);
-  scenario::write_results(results_file, spec, test->record());
+  // Fig. 8 of the job's own pad, so that a result shows the curve its pad was calibrated on.
+  std::optional<scenario::PadTestCurve> datasheet;
+  if (spec.has_pad()) {
+    datasheet = scenario::job_pad_datasheet(spec.pad, control.pad_calibration_dir);
+  }
+  scenario::write_results(results_file, spec, test->record(), datasheet ? &*datasheet : nullptr);
   r.outcome = RunOutcome::kCompleted;
   r.results_file = results_file;
   r.summary = scenario::summarize(spec, test->record());

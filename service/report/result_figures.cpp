@@ -211,6 +211,12 @@ RunData read_run(const std::filesystem::path& file, std::string label) {
     }
   }
   if (f.is_dataset("breakage/zone")) r.break_zone = f.read<std::int64_t>("breakage/zone").data;
+  r.pad_displacement_m = read_or_empty(f, "pad_datasheet/displacement_m");
+  r.pad_stress_Pa = read_or_empty(f, "pad_datasheet/stress_Pa");
+  if (f.is_group("pad_datasheet")) {
+    const io::Group g = f.open_group("pad_datasheet");
+    if (g.has_attr("c_stat_N_per_mm3")) r.pad_c_stat_N_per_mm3 = g.attr_double("c_stat_N_per_mm3");
+  }
   if (f.is_dataset("parameters/resolved_spec")) {
     const json spec = json::parse(f.read_string("parameters/resolved_spec"));
     r.breakage_model = spec.value("breakage", "none") != "none";

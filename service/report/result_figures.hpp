@@ -31,7 +31,7 @@ struct RunData {
   std::vector<std::int64_t> break_zone;
   double box_width_y_m = 0, box_height_z_m = 0, sleeper_y_m = 0, sleeper_z_m = 0;
   bool pad = false;
-  // The pad's 1-D compression curve (Fig. 8), when the file carries one (pad-test files do).
+  // The pad's 1-D compression curve (Fig. 8): a pad-test file's, or a pad job's /pad_datasheet.
   std::vector<double> pad_displacement_m, pad_stress_Pa;
   double pad_c_stat_N_per_mm3 = 0;
 };

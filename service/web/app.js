@@ -97,6 +97,10 @@
     return parts.join(' ');
   }
 
+  function countsText(counts) {
+    return Object.entries(counts || {}).filter(([, v]) => typeof v === 'number' && v > 0).map(([k, v]) => `${k} ${v}`).join(', ');
+  }
+
   function stateCell(state) {
     return el('td', { class: 'text state-' + state }, state);
   }
@@ -287,10 +291,11 @@
     const rows = list.map((c) => el('tr', {},
       el('td', { class: 'text' }, el('a', { href: '#/campaigns/' + encodeURIComponent(c.id) }, c.name || c.id)),
       stateCell(c.state),
-      el('td', { class: 'text' }, Object.entries(c.counts || {}).filter(([, v]) => typeof v === 'number' && v > 0).map(([k, v]) => `${k} ${v}`).join(', ')),
+      el('td', { class: 'text' }, countsText(c.counts)),
+      el('td', { class: 'text' }, countsText(c.preparations)),
       el('td', { class: 'text' }, c.created_at || '')));
     app.replaceChildren(el('h1', {}, 'Campaigns'),
-      list.length ? table(['campaign', 'state', 'box tests', 'created'], rows)
+      list.length ? table(['campaign', 'state', 'box tests', 'bed preparations', 'created'], rows)
         : el('p', { class: 'muted' }, 'No campaigns yet (POST /v1/campaigns).'));
     if (list.some((c) => isLive(c.state))) schedule(route, 5000);
   }
@@ -300,8 +305,9 @@
     if (gen !== generation) return;
     const out = [
       el('h1', {}, c.name || c.id),
-      el('p', {}, el('span', { class: 'state-' + c.state, 'data-state': c.state }, c.state), ' - ',
-        Object.entries(c.counts || {}).filter(([, v]) => typeof v === 'number' && v > 0).map(([k, v]) => `${k} ${v}`).join(', ')),
+      el('p', {}, el('span', { class: 'state-' + c.state, 'data-state': c.state }, c.state),
+        ' - box tests: ', countsText(c.counts) || 'none',
+        ' - bed preparations: ', countsText(c.preparations) || 'none'),
     ];
     const jobRows = (c.jobs || []).map((j) => el('tr', {},
       el('td', { class: 'text' }, el('a', { href: '#/jobs/' + encodeURIComponent(j.id) }, j.id)),

@@ -82,4 +82,13 @@ AttachedPad attach_job_pad(World& world, const BoxGeometry& geometry, std::uint3
   return out;
 }
 
+PadTestCurve job_pad_datasheet(const nlohmann::json& pad,
+                               const std::filesystem::path& calibration_cache) {
+  PadTestSpec test;
+  test.pad = resolve_pad_spec_cached(job_pad_spec(pad), calibration_cache).pad;
+  test.patch_columns = test.patch_rows = kDatasheetPatch;
+  test.tension = false;
+  return run_pad_test_mode(test, PadTestMode::kCompression);
+}
+
 }  // namespace boxdem::scenario

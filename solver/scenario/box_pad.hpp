@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "solver/scenario/pad.hpp"
+#include "solver/scenario/pad_test.hpp"
 
 namespace boxdem::scenario {
 
@@ -25,5 +26,14 @@ PadSpec job_pad_spec(const nlohmann::json& pad);
 AttachedPad attach_job_pad(World& world, const BoxGeometry& geometry, std::uint32_t sleeper_wall,
                            const nlohmann::json& pad, double rotational_inertia_scale = 1.0,
                            const std::filesystem::path& calibration_cache = {});
+
+// The job's pad on the 1-D test bench (paper Fig. 8): a compression-only test of the resolved
+// pad (calibrated through `calibration_cache` like the box test's) on a kDatasheetPatch-square
+// patch to the box test's peak stress, so that every pad job's results carry the curve its pad
+// was calibrated on. tests/pad shows the interior modulus does not depend on the patch size; a
+// small patch keeps this to seconds.
+inline constexpr int kDatasheetPatch = 12;
+PadTestCurve job_pad_datasheet(const nlohmann::json& pad,
+                               const std::filesystem::path& calibration_cache = {});
 
 }  // namespace boxdem::scenario

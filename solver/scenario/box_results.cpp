@@ -8,6 +8,7 @@
 #include "solver/core/version.hpp"
 #include "solver/io/atomic.hpp"
 #include "solver/io/h5.hpp"
+#include "solver/scenario/box_pad.hpp"
 #include "solver/scenario/results_xdmf.hpp"
 #include "solver/scenario/sample_settings.hpp"
 #include "solver/scenario/step_limits.hpp"
@@ -188,7 +189,7 @@ json summarize(const spec::JobSpec& spec, const BoxTestRecord& record) {
 }
 
 void write_results(const std::filesystem::path& file, const spec::JobSpec& spec,
-                   const BoxTestRecord& record) {
+                   const BoxTestRecord& record, const PadTestCurve* pad_datasheet) {
   io::AtomicFile out(file);
   io::File& f = out.file();
   f.set_attr("creator", "boxdem");
@@ -360,7 +361,27 @@ void write_results(const std::filesystem::path& file, const spec::JobSpec& spec,
   }
 
   f.write_string("sample_statistics", to_json(record.bed).dump(2));
-  f.write_string("pad", record.pad.dump(2));
+  json pad = record.pad;
+  if (pad_datasheet) {
+    const PadTestCurve& c = *pad_datasheet;
+    io::Group g = f.create_group("pad_datasheet");
+    g.set_attr("test", "compression, bonded platens, " + std::to_string(kDatasheetPatch) + " x " +
+                           std::to_string(kDatasheetPatch) + " patch, interior columns");
+    g.write("displacement_m", c.displacement_m, "m");
+    g.write("stress_Pa", c.stress_Pa, "Pa");
+    g.write("sleeper_force_N", c.sleeper_force_N, "N");
+    g.set_attr("c_stat_N_per_mm3", c.c_stat_N_per_mm3);
+    g.set_attr("box_secant_N_per_mm3", c.box_secant_N_per_mm3);
+    g.set_attr("peak_overlap_ratio_max", c.peak_overlap_ratio_max);
+    pad["datasheet"] = {{"c_stat_N_per_mm3", c.c_stat_N_per_mm3},
+                        {"c_stat_window_MPa", {kCStatLowPa * 1e-6, kCStatHighPa * 1e-6}},
+                        {"box_secant_N_per_mm3", c.box_secant_N_per_mm3},
+                        {"box_secant_window_MPa", {kBoxLowPa * 1e-6, kBoxHighPa * 1e-6}},
+                        {"peak_stress_MPa", c.peak_stress_Pa * 1e-6},
+                        {"peak_displacement_mm", c.peak_displacement_m * 1e3},
+                        {"patch", {kDatasheetPatch, kDatasheetPatch}}};
+  }
+  f.write_string("pad", pad.dump(2));
   f.write_string("summary", summarize(spec, record).dump(2));
   out.commit();
   if (!record.snapshots.empty()) {

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "solver/scenario/box_test.hpp"
+#include "solver/scenario/pad_test.hpp"
 #include "solver/spec/job_spec.hpp"
 
 namespace boxdem::scenario {
@@ -35,8 +36,10 @@ inline constexpr int kResultsFormatVersion = 2;
 
 // Writes the results file atomically (a temporary name, renamed when complete) and, when the run
 // has snapshots, the XDMF sidecar `<file>.xdmf` (results_xdmf with the file's base name).
+// `pad_datasheet`: the job's pad on the 1-D bench (job_pad_datasheet), stored as
+// /pad_datasheet and summarised in the /pad description.
 void write_results(const std::filesystem::path& file, const spec::JobSpec& spec,
-                   const BoxTestRecord& record);
+                   const BoxTestRecord& record, const PadTestCurve* pad_datasheet = nullptr);
 
 // The summary stored in a results file.
 nlohmann::json read_results_summary(const std::filesystem::path& file);

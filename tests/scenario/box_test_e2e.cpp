@@ -259,6 +259,23 @@ TEST_F(BoxTestE2E, TinyWithoutAndWithSoftPad) {
   EXPECT_LT(cs[k].at("stiffness_kN_per_mm").get<double>(),
             cn[k].at("stiffness_kN_per_mm").get<double>());
 
+  // The pad job's results carry its pad on the 1-D bench (Fig. 8): a 12 x 12 patch of the soft
+  // preset gives the C_stat the preset was calibrated to on 20 x 20 (0.092 N/mm^3), since the
+  // interior modulus does not depend on the patch; the job without a pad has none.
+  {
+    const io::File f = io::File::open(b, io::File::Access::kReadOnly);
+    ASSERT_TRUE(f.is_group("pad_datasheet"));
+    const io::Group g = f.open_group("pad_datasheet");
+    EXPECT_NEAR(g.attr_double("c_stat_N_per_mm3"), 0.092, 0.092 * 0.05);
+    const std::vector<double> stress = g.read<double>("stress_Pa").data;
+    ASSERT_GE(stress.size(), 10u);
+    EXPECT_GE(stress.back(), 40e3 / 0.075);  // to the box test's peak pressure
+    EXPECT_NEAR(
+        json::parse(f.read_string("pad")).at("datasheet").at("c_stat_N_per_mm3").get<double>(),
+        g.attr_double("c_stat_N_per_mm3"), 1e-15);
+    EXPECT_FALSE(io::File::open(a, io::File::Access::kReadOnly).is_group("pad_datasheet"));
+  }
+
   // Each snapshot records the sleeper's bottom (with a pad, the pad's), from which the break
   // zones are measured. Without a pad the stones that carry the load touch it; with one, the
   // pad's lowest spheres end there, less what the pad is compressed by or bulges.

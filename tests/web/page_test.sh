@@ -124,6 +124,10 @@ dump "$base/" "$work/list.html"
 grep -q "data-job=\"$job\"" "$work/list.html" || fail "jobs list lacks $job"
 shot "$base/" "$out/jobs_list.png" 600
 
+# The campaigns list links the campaign.
+dump "$base/#/campaigns" "$work/campaigns.html"
+grep -q "href=\"#/campaigns/$campaign\"" "$work/campaigns.html" || fail "campaigns list lacks $campaign"
+
 # The campaign page: mean +- sd per variant with each seed's line.
 expected=$(curl -sf "$base/v1/campaigns/$campaign/figures" | jq '.figures | length')
 dump "$base/#/campaigns/$campaign" "$work/campaign.html"
