@@ -1,6 +1,7 @@
 #include "service/report/cycle_table.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <set>
 #include <sstream>
@@ -22,8 +23,10 @@ std::string cell(const json& c, const Column& col) {
   const auto it = c.find(col.key);
   if (it == c.end() || !it->is_number()) return "-";
   if (it->is_number_integer()) return std::to_string(it->get<long long>());
+  double v = it->get<double>();
+  if (std::abs(v) < 0.5 * std::pow(10.0, -col.digits)) v = 0.0;  // no "-0.000"
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", col.digits, it->get<double>());
+  std::snprintf(buf, sizeof buf, "%.*f", col.digits, v);
   return buf;
 }
 
