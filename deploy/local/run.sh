@@ -7,7 +7,8 @@
 # Re-running restarts the service on the same data (jobs survive); stop it with
 #   kill $(cat boxdem-data/server.pid) $(cat boxdem-data/worker.pid)
 # Env: BOXDEM_PORT (8080), BOXDEM_DATA (./boxdem-data), BOXDEM_BUILD (build),
-#      BOXDEM_WAIT_S (how long to wait for the demo job; 0 = do not wait; default 3600)
+#      BOXDEM_WAIT_S (how long to wait for the demo job; 0 = do not wait; default 3600),
+#      OMP_WAIT_POLICY (passive unless set)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 port=${BOXDEM_PORT:-8080}
@@ -35,6 +36,10 @@ for name in worker server; do
   rm -f "$pidfile"
 done
 
+# OpenMP threads that spin while they wait make a 2-thread run many times slower on a machine
+# whose cores are busy (a smoke bed, load 5-7: 565 s spinning, 14 s waiting passively, 10 s on
+# one thread; 2026-12-25). Wait passively unless told otherwise.
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
 nohup "$bin" serve --port "$port" --data "$data" >>"$data/server.log" 2>&1 &
 echo $! >"$data/server.pid"
 for _ in $(seq 100); do curl -sf "$base/v1/health" >/dev/null 2>&1 && break; sleep 0.1; done
