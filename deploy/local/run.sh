@@ -68,7 +68,7 @@ Submitted the smoke demo job $id. Follow it with:
   curl --fail-with-body -sS $base/v1/jobs/$id | jq '{state, progress, sample_id}'
   curl --fail-with-body -sS $base/v1/jobs/$id/summary | jq .
   curl --fail-with-body -sS -o $id.h5 $base/v1/jobs/$id/result || { cat $id.h5; rm -f $id.h5; }
-  curl --fail-with-body -sS -X POST $base/v1/jobs/$id/cancel | jq .state
+  curl --fail-with-body -sS -X POST $base/v1/jobs/$id/cancel | jq '.state // .detail'
   curl --fail-with-body -sS '$base/v1/jobs?limit=10' | jq -c '.jobs[] | {id, kind, state}'
   curl --fail-with-body -sS $base/metrics
 The web page: $base/   The API: service/README.md and $base/v1/openapi.json
@@ -86,10 +86,10 @@ def eta: if . == null then "?" else round as $s
   | if $s >= 3600 then "\($s / 3600 | floor)h\(($s % 3600) / 60 | floor | tostring | if length < 2 then "0" + . else . end)m"
     elif $s >= 60 then "\($s / 60 | floor)m\($s % 60 | tostring | if length < 2 then "0" + . else . end)s"
     else "\($s)s" end end;
-(.progress // {}) as $p
-| [($p.phase // "starting") + (if $p.stage then " " + $p.stage else "" end),
+if .progress == null then "" else .progress as $p
+| [($p.phase // "-") + (if $p.stage then " " + $p.stage else "" end),
    (if ($p.cycles_total // 0) > 0 then "cycle \($p.cycle // 0)/\($p.cycles_total)" else empty end),
-   "\($p.percent // 0 | floor)%", "eta \($p.eta_s | eta)"] | join(" ")'
+   "\($p.percent // 0 | floor)%", "eta \($p.eta_s | eta)"] | join(" ") end'
 # The line's key: the line without its ETA, the percent in 5 % steps.
 key_jq='"\(.state) \(.progress.phase) \(.progress.stage) \(.progress.cycle) \((.progress.percent // 0) / 5 | floor)"'
 
@@ -123,7 +123,7 @@ while true; do
   # A new line when the state, phase, stage, cycle or 5 % of progress changes, and at most every
   # 30 s otherwise (if its text, the ETA say, has changed).
   if [[ "$key" != "$last" ]] || { (( $(date +%s) - last_t >= 30 )) && [[ "$line" != "$last_line" ]]; }; then
-    echo "  $(date +%T) $line"
+    echo "  $(date +%T) ${line% }"
     last=$key last_line=$line last_t=$(date +%s)
   fi
   case "$state" in
