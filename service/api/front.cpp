@@ -12,11 +12,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <unordered_map>
 #include <vector>
@@ -81,6 +83,186 @@ size_t head_end(const std::string& b, size_t from) {
   if (b.compare(from, 2, "\r\n") == 0) return from + 2;
   const auto at = b.find("\n\r\n", from);
   return at == std::string::npos ? at : at + 3;
+}
+
+// What the front refuses in a request head before cpp-httplib parses it. The library skips a
+// header line without a colon or without CRLF, drops a header whose value is empty, cuts a value
+// at a NUL (its getters return C strings) and takes the first of repeated headers, so without
+// these checks two parsers (a proxy's and this one) could read one request differently.
+struct HeadProblem {
+  int status = 400;
+  const char* reason = "Bad Request";
+  const char* slug = "bad-request-head";
+  std::string detail;
+};
+
+bool is_tchar(unsigned char ch) {
+  return std::isalnum(ch) || std::strchr("!#$%&'*+-.^_`|~", ch) != nullptr;
+}
+
+// A header's name as the detail may quote it: printable ASCII only, at most 40 characters.
+std::string printable(const std::string& text) {
+  std::string out;
+  for (unsigned char ch : text.substr(0, 40)) {
+    out += ch >= 0x20 && ch < 0x7f ? static_cast<char>(ch) : '?';
+  }
+  return "\"" + out + (text.size() > 40 ? "...\"" : "\"");
+}
+
+// Headers the server reads one value of: a repeat would be ignored by the library, so it is
+// refused (Content-Length is checked separately: equal repeats are allowed, RFC 9110 8.6).
+constexpr const char* kSingletonHeaders[] = {
+    "host",          "transfer-encoding", "content-type", "content-encoding", "authorization",
+    "if-none-match", "if-match",          "expect",       "idempotency-key"};
+// The methods RFC 9110 defines (and PATCH). Names are case-sensitive: "get" is unknown.
+constexpr const char* kKnownMethods[] = {"GET",     "HEAD",    "POST",  "PUT",  "DELETE",
+                                         "CONNECT", "OPTIONS", "TRACE", "PATCH"};
+constexpr size_t kMaxHeaderFields = 100;
+constexpr size_t kMaxTargetBytes = 8192;      // cpp-httplib's CPPHTTPLIB_REQUEST_URI_MAX_LENGTH
+constexpr size_t kMaxHeaderLineBytes = 8192;  // its CPPHTTPLIB_HEADER_MAX_LENGTH, CRLF included
+
+std::optional<HeadProblem> head_problem(const std::string& b, size_t from, size_t end) {
+  const auto bad = [](std::string detail) {
+    return HeadProblem{400, "Bad Request", "bad-request-head", std::move(detail)};
+  };
+  const std::string head = b.substr(from, end - from);
+  // Every line ends with CRLF; a lone CR or LF is a line end another parser may see differently.
+  for (size_t i = 0; i < head.size(); ++i) {
+    if (head[i] == '\r' && (i + 1 >= head.size() || head[i + 1] != '\n')) {
+      return bad("the request head contains a CR not followed by LF");
+    }
+    if (head[i] == '\n' && (i == 0 || head[i - 1] != '\r')) {
+      return bad("a line of the request head ends with a bare LF instead of CRLF");
+    }
+  }
+  const size_t line_end = head.find("\r\n");
+  const std::string line = head.substr(0, line_end);
+  if (line.empty()) return bad("the request line is empty");
+  const size_t sp1 = line.find(' ');
+  const size_t sp2 = sp1 == std::string::npos ? sp1 : line.find(' ', sp1 + 1);
+  if (sp2 == std::string::npos || line.find(' ', sp2 + 1) != std::string::npos || sp1 == 0 ||
+      sp2 == sp1 + 1) {
+    return bad("the request line must be METHOD SP TARGET SP HTTP/1.1, single spaces");
+  }
+  const std::string method = line.substr(0, sp1);
+  const std::string target = line.substr(sp1 + 1, sp2 - sp1 - 1);
+  const std::string version = line.substr(sp2 + 1);
+  for (unsigned char ch : method) {
+    if (!is_tchar(ch)) return bad("the method " + printable(method) + " is not a token");
+  }
+  bool known = false;
+  for (const char* m : kKnownMethods) known = known || method == m;
+  if (!known) {
+    return HeadProblem{501, "Not Implemented", "method-not-implemented",
+                       "the method " + printable(method) +
+                           " is not implemented (method names are case-sensitive; this API uses "
+                           "GET, HEAD and POST)"};
+  }
+  if (target.size() > kMaxTargetBytes) {
+    return HeadProblem{414, "URI Too Long", "uri-too-long",
+                       "the request target is " + std::to_string(target.size()) +
+                           " bytes; at most " + std::to_string(kMaxTargetBytes) + " are accepted"};
+  }
+  for (unsigned char ch : target) {
+    if (ch <= 0x20 || ch >= 0x7f) {
+      return bad(
+          "the request target contains a control, space or non-ASCII byte (percent-encode "
+          "it)");
+    }
+  }
+  if (version != "HTTP/1.1" && version != "HTTP/1.0") {
+    if (version.size() == 8 && version.rfind("HTTP/", 0) == 0) {
+      return HeadProblem{505, "HTTP Version Not Supported", "http-version",
+                         "HTTP/1.0 and HTTP/1.1 are supported, not " + printable(version)};
+    }
+    return bad("the request line must end with HTTP/1.1, not " + printable(version));
+  }
+  size_t fields = 0;
+  std::vector<std::string> lengths;
+  std::vector<std::string> seen_singletons;
+  bool chunked = false;
+  size_t at = line_end + 2;
+  while (at + 2 <= head.size()) {
+    const size_t stop = head.find("\r\n", at);
+    const std::string field = head.substr(at, stop - at);
+    at = stop + 2;
+    if (field.empty()) break;  // the blank line that ends the head
+    if (++fields > kMaxHeaderFields) {
+      return HeadProblem{431, "Request Header Fields Too Large", "too-many-headers",
+                         "more than " + std::to_string(kMaxHeaderFields) + " header fields"};
+    }
+    if (field.size() + 2 > kMaxHeaderLineBytes) {
+      return HeadProblem{431, "Request Header Fields Too Large", "header-too-large",
+                         "a header line exceeds " + std::to_string(kMaxHeaderLineBytes) + " bytes"};
+    }
+    if (field[0] == ' ' || field[0] == '\t') {
+      return bad(
+          "obsolete line folding (a header line starting with a space or tab) is not "
+          "accepted");
+    }
+    const size_t colon = field.find(':');
+    if (colon == std::string::npos) {
+      return bad("the header line " + printable(field) + " has no colon");
+    }
+    std::string name = field.substr(0, colon);
+    for (unsigned char ch : name) {
+      if (!is_tchar(ch)) {
+        return bad("the header name " + printable(name) +
+                   " is not a token (no space is allowed before the colon)");
+      }
+    }
+    if (name.empty()) return bad("a header line has no name before its colon");
+    for (auto& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    std::string value = field.substr(colon + 1);
+    const auto v0 = value.find_first_not_of(" \t");
+    value = v0 == std::string::npos ? "" : value.substr(v0, value.find_last_not_of(" \t") - v0 + 1);
+    for (unsigned char ch : value) {
+      if (ch == 0) return bad("the header " + printable(name) + " contains a NUL byte");
+      if ((ch < 0x20 && ch != '\t') || ch == 0x7f) {
+        return bad("the header " + printable(name) + " contains a control character");
+      }
+    }
+    for (const char* single : kSingletonHeaders) {
+      if (name != single) continue;
+      if (std::find(seen_singletons.begin(), seen_singletons.end(), name) !=
+          seen_singletons.end()) {
+        return bad("the header " + printable(name) + " is sent more than once; send it once");
+      }
+      seen_singletons.push_back(name);
+    }
+    if (name == "content-length") {
+      if (value.empty() || value.find_first_not_of("0123456789") != std::string::npos) {
+        return bad("Content-Length must be a decimal number of bytes, not " + printable(value));
+      }
+      lengths.push_back(value.substr(std::min(value.find_first_not_of('0'), value.size() - 1)));
+      if (lengths.back() != lengths.front()) {
+        return bad("conflicting Content-Length headers (" + lengths.front() + " and " +
+                   lengths.back() + ")");
+      }
+    } else if (name == "transfer-encoding") {
+      if (value.empty()) return bad("Transfer-Encoding is empty");
+      chunked = true;
+    } else if (name == "idempotency-key") {
+      // 1-255 visible ASCII characters. The library percent-decodes header values, so "%41"
+      // would arrive as "A" and two keys would collide: '%' is refused too.
+      if (value.empty()) {
+        return bad("Idempotency-Key is empty; it must be 1-255 visible ASCII characters");
+      }
+      if (value.size() > 255) {
+        return bad("Idempotency-Key is " + std::to_string(value.size()) +
+                   " characters long; at most 255 are accepted");
+      }
+      for (unsigned char ch : value) {
+        if (ch < 0x21 || ch > 0x7e || ch == '%') {
+          return bad("Idempotency-Key must be 1-255 visible ASCII characters other than '%'");
+        }
+      }
+    }
+  }
+  if (chunked && !lengths.empty()) {
+    return bad("both Transfer-Encoding and Content-Length are sent; send one of them");
+  }
+  return std::nullopt;
 }
 
 // How the body of a buffered request is to be read.
@@ -555,10 +737,34 @@ struct Front::Impl {
 
   // ----- pool threads ---------------------------------------------------------------------
 
+  // Answers a head the front refuses and ends the connection: what follows it cannot be framed.
+  void refuse(Connection& c, ConnectionStream& stream, const HeadProblem& p) {
+    if (c.holds_stream_slot) {
+      c.holds_stream_slot = false;
+      --streaming;
+      wake();
+    }
+    const std::string r = short_response(p.status, p.reason, p.slug, p.detail);
+    stream.write(r.data(), r.size());
+    ::shutdown(c.fd, SHUT_WR);
+    // Read what has already arrived, so that closing does not reset the connection (and lose the
+    // answer) over unread bytes; never wait for more.
+    char sink[16 * 1024];
+    for (int i = 0; i < 64 && ::recv(c.fd, sink, sizeof sink, MSG_DONTWAIT) > 0; ++i) {
+    }
+    if (count) count(p.status);
+  }
+
   void serve(std::shared_ptr<Connection> c) {
     while (true) {
       const auto deadline = c->request_start + seconds(limits.body_timeout_s);
       ConnectionStream stream(*c, limits, deadline);
+      if (const size_t end = head_end(c->buffer, c->pos); end != std::string::npos) {
+        if (const auto bad = head_problem(c->buffer, c->pos, end)) {
+          refuse(*c, stream, *bad);
+          return;
+        }
+      }
       const bool last = stopping || ++c->served >= limits.keep_alive_max_count;
       bool closed = false;
       const bool ok = http.serve_request(stream, last, closed);

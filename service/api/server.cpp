@@ -9,8 +9,10 @@
 #include <cmath>
 #include <condition_variable>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <mutex>
+#include <regex>
 #include <set>
 #include <thread>
 
@@ -56,15 +58,12 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-// application/json or application/<x>+json, with an optional charset that must be UTF-8.
+// application/json, with an optional charset that must be UTF-8. Not application/<x>+json: no
+// such type means anything to this API, and the README promises 415 for it.
 bool is_json_media_type(const std::string& header) {
   const std::string v = lower(header);
   const auto semi = v.find(';');
-  const std::string type = trim(v.substr(0, semi));
-  const bool json_type =
-      type == "application/json" || (type.rfind("application/", 0) == 0 && type.size() > 17 &&
-                                     type.compare(type.size() - 5, 5, "+json") == 0);
-  if (!json_type) return false;
+  if (trim(v.substr(0, semi)) != "application/json") return false;
   if (semi == std::string::npos) return true;
   const std::string params = v.substr(semi + 1);
   const auto cs = params.find("charset=");
@@ -125,6 +124,20 @@ bool etag_matches(const std::string& if_none_match, const std::string& etag) {
   return false;
 }
 
+// If-Match (RFC 9110 13.1.1): "*" or a list of entity tags compared strongly, so a weak tag
+// never matches.
+bool if_match_holds(const std::string& if_match, const std::string& etag) {
+  size_t start = 0;
+  while (start <= if_match.size()) {
+    auto end = if_match.find(',', start);
+    if (end == std::string::npos) end = if_match.size();
+    const std::string tag = trim(if_match.substr(start, end - start));
+    if (tag == "*" || tag == etag) return true;
+    start = end + 1;
+  }
+  return false;
+}
+
 bool constant_time_equal(const std::string& a, const std::string& b) {
   if (a.size() != b.size()) return false;
   unsigned char diff = 0;
@@ -146,6 +159,47 @@ struct ProblemError {
 [[noreturn]] void reject(int status, const std::string& slug, const std::string& title,
                          const std::string& detail, json errors = json::array()) {
   throw ProblemError{Problem{status, slug, title, detail, std::move(errors)}};
+}
+
+// Refuses a state change whose If-Match names another version than the one GET offers now.
+void check_if_match(const httplib::Request& req, const std::string& current_etag) {
+  if (!req.has_header("If-Match") ||
+      if_match_holds(req.get_header_value("If-Match"), current_etag)) {
+    return;
+  }
+  reject(412, "precondition-failed", "Precondition failed",
+         "If-Match does not match the current ETag " + current_etag +
+             "; the resource has changed: GET it again and decide");
+}
+
+// Parses one JSON text, refusing what nlohmann would take silently: an object with a repeated
+// name (the last would win, while another reader may keep the first). Bytes after the value are
+// refused by the parser itself.
+json parse_strict_json(const std::string& text) {
+  std::vector<std::set<std::string>> names;  // of each object being parsed, innermost last
+  std::string repeated;
+  const json::parser_callback_t check = [&](int, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::object_start) {
+      names.emplace_back();
+    } else if (event == json::parse_event_t::object_end) {
+      if (!names.empty()) names.pop_back();
+    } else if (event == json::parse_event_t::key && !names.empty() && repeated.empty() &&
+               !names.back().insert(parsed.get<std::string>()).second) {
+      repeated = parsed.get<std::string>();
+    }
+    return true;
+  };
+  json out;
+  try {
+    out = json::parse(text, check);
+  } catch (const json::exception& e) {  // parse errors, and numbers out of range (1e400)
+    reject(400, "malformed-json", "Malformed JSON", e.what());
+  }
+  if (!repeated.empty()) {
+    reject(400, "malformed-json", "Malformed JSON",
+           "an object has the name \"" + repeated + "\" more than once");
+  }
+  return out;
 }
 
 void write_problem(httplib::Response& res, const Problem& p) {
@@ -174,6 +228,8 @@ const char* status_title(int status) {
       return "Request timeout";
     case 409:
       return "Conflict";
+    case 412:
+      return "Precondition failed";
     case 413:
       return "Payload too large";
     case 414:
@@ -192,6 +248,45 @@ const char* status_title(int status) {
       return "Service unavailable";
     default:
       return status >= 500 ? "Server error" : "Error";
+  }
+}
+
+// The first query parameter name that occurs twice in a request target, percent-decoded.
+std::optional<std::string> repeated_parameter(const std::string& target) {
+  const auto q = target.find('?');
+  if (q == std::string::npos) return std::nullopt;
+  std::set<std::string> names;
+  size_t start = q + 1;
+  while (start <= target.size()) {
+    auto end = target.find('&', start);
+    if (end == std::string::npos) end = target.size();
+    const std::string pair = target.substr(start, end - start);
+    if (!pair.empty()) {
+      const std::string name = httplib::detail::decode_url(pair.substr(0, pair.find('=')), true);
+      if (!names.insert(name).second) return name;
+    }
+    start = end + 1;
+  }
+  return std::nullopt;
+}
+
+// The detail of a response cpp-httplib decided on its own, before or instead of a handler.
+std::string library_detail(int status) {
+  switch (status) {
+    case 400:
+      return "the request could not be parsed: a header line over 8192 bytes, a malformed query "
+             "string or chunked body, or a malformed request target";
+    case 404:
+      return "no such resource";
+    case 413:
+      return "the body is larger than this server accepts";
+    case 414:
+      return "the request target exceeds 8192 bytes";
+    case 416:
+      return "the Range header is malformed or asks for bytes outside the content (one range "
+             "of an existing result file may be asked for)";
+    default:
+      return std::string(status_title(status)) + " (HTTP " + std::to_string(status) + ")";
   }
 }
 
@@ -293,6 +388,42 @@ JobCost job_cost_parts(const json& spec, const json& key) {
 
 double job_cost(const json& spec, const json& key) {
   return job_cost_parts(spec, key).total();
+}
+
+namespace {
+
+json canonical_numbers(const json& j) {
+  if (j.is_object()) {
+    json out = json::object();
+    for (const auto& [k, v] : j.items()) out[k] = canonical_numbers(v);
+    return out;
+  }
+  if (j.is_array()) {
+    json out = json::array();
+    for (const auto& v : j) out.push_back(canonical_numbers(v));
+    return out;
+  }
+  if (j.is_number_float()) {
+    const double d = j.get<double>();
+    // Integral values inside int64 (2^63 is exact as a double; it is the first one outside).
+    if (std::isfinite(d) && d == std::trunc(d) && d >= -9223372036854775808.0 &&
+        d < 9223372036854775808.0) {
+      return static_cast<int64_t>(d);
+    }
+  }
+  if (j.is_number_unsigned() &&
+      j.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
+    return j.get<int64_t>();  // 5 read as unsigned and 5.0 made signed are the same number
+  }
+  return j;
+}
+
+}  // namespace
+
+std::string canonical_json(const json& document) {
+  // nlohmann's objects are ordered maps, so dump() writes keys sorted (by bytes, which for the
+  // ASCII keys of this API is RFC 8785's UTF-16 order).
+  return canonical_numbers(document).dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
 struct Server::Impl {
@@ -403,25 +534,32 @@ struct Server::Impl {
       reject(400, "malformed-json", "Malformed JSON",
              "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
     }
-    try {
-      return json::parse(body.text);
-    } catch (const json::exception& e) {  // parse errors, and numbers out of range (1e400)
-      reject(400, "malformed-json", "Malformed JSON", e.what());
+    // nlohmann's parser takes a NUL for the end of the input, so `{...}\0anything` would pass.
+    if (const auto nul = body.text.find('\0'); nul != std::string::npos) {
+      reject(400, "malformed-json", "Malformed JSON",
+             "the body contains a NUL byte at offset " + std::to_string(nul) +
+                 "; a JSON text has none, and nothing may follow its value");
     }
+    return parse_strict_json(body.text);
   }
 
   std::optional<IdempotencyKey> idempotency_key(const httplib::Request& req,
                                                 const std::string& scope, const json& body) {
+    // The front refuses an empty, repeated or non-visible key before the library, which drops an
+    // empty header and cuts a value at a NUL; checked here again for any other way in.
     if (!req.has_header("Idempotency-Key")) return std::nullopt;
+    if (req.get_header_value_count("Idempotency-Key") != 1) {
+      reject(400, "bad-idempotency-key", "Bad request",
+             "Idempotency-Key is sent more than once; send it once");
+    }
     const std::string key = req.get_header_value("Idempotency-Key");
     bool ok = !key.empty() && key.size() <= 255;
-    for (char ch : key) ok = ok && ch >= 0x21 && ch <= 0x7e;
+    for (char ch : key) ok = ok && ch >= 0x21 && ch <= 0x7e && ch != '%';
     if (!ok) {
       reject(400, "bad-idempotency-key", "Bad request",
-             "Idempotency-Key must be 1-255 visible ASCII characters");
+             "Idempotency-Key must be 1-255 visible ASCII characters other than '%'");
     }
-    // nlohmann's dump sorts object keys: equal documents give equal text.
-    return IdempotencyKey{scope, key, body.dump()};
+    return IdempotencyKey{scope, key, canonical_json(body)};
   }
 
   // Holds an idempotency key as "being processed" for this request's lifetime.
@@ -668,6 +806,13 @@ struct Server::Impl {
                   const httplib::ContentReader& reader) {
     parse_json_body(req, reader, res, false);  // any body is drained, checked and ignored
     const std::string id = checked_id(req, "job", "job");
+    if (req.has_header("If-Match")) {
+      // Checked against the job as it is now; a change between this read and the cancel's own
+      // transaction is not seen (the store's cancel takes no expected version).
+      const auto current = store.get_job(id);
+      if (!current) reject(404, "not-found", "Not found", "no job with this id");
+      check_if_match(req, etag_of(job_json(*current, true).dump()));
+    }
     const CancelOutcome outcome = store.cancel_job(id);
     if (outcome == CancelOutcome::kNotFound)
       reject(404, "not-found", "Not found", "no job with this id");
@@ -943,6 +1088,11 @@ struct Server::Impl {
                        const httplib::ContentReader& reader) {
     parse_json_body(req, reader, res, false);  // any body is drained, checked and ignored
     const std::string id = checked_id(req, "cmp", "campaign");
+    if (req.has_header("If-Match")) {  // as for a job: against the campaign as GET shows it now
+      const auto current = store.get_campaign(id);
+      if (!current) reject(404, "not-found", "Not found", "no campaign with this id");
+      check_if_match(req, etag_of(campaign_json(*current).dump()));
+    }
     const auto outcome = store.cancel_campaign(id);
     if (!outcome) reject(404, "not-found", "Not found", "no campaign with this id");
     auto campaign = store.get_campaign(id);
@@ -1233,6 +1383,23 @@ struct Server::Impl {
 
   // ----- wiring ---------------------------------------------------------------------------
 
+  // The methods a path's routes take ("" for a path no route has), for 405 and its Allow header.
+  // Mirrors the routes of setup(): keep the two in step.
+  static std::string allowed_methods(const std::string& path) {
+    static const std::regex get_only(
+        "/|/v1/health|/metrics|/v1/openapi\\.json|/ui/[A-Za-z0-9_.-]+|"
+        "/v1/(jobs|campaigns|shapes)/[^/]+|/v1/jobs/[^/]+/(summary|result)|"
+        "/v1/(jobs|campaigns)/[^/]+/figures(/[a-z0-9_]+\\.svg)?");
+    static const std::regex get_post("/v1/(jobs|campaigns)");
+    static const std::regex post_only(
+        "/v1/shapes|/v1/(jobs|campaigns)/[^/]+/cancel|"
+        "/v1/internal/attempts/[^/]+/(start|heartbeat|resumed|finish)");
+    if (std::regex_match(path, get_post)) return "GET, HEAD, POST";
+    if (std::regex_match(path, post_only)) return "POST";
+    if (std::regex_match(path, get_only)) return "GET, HEAD";
+    return "";
+  }
+
   httplib::Server::HandlerResponse pre_route(const httplib::Request& req, httplib::Response& res) {
     using HR = httplib::Server::HandlerResponse;
     const bool has_body =
@@ -1264,15 +1431,37 @@ struct Server::Impl {
     const bool page = req.path == "/" || req.path.rfind("/ui/", 0) == 0;
     if (token && req.path != "/v1/health" && !page) {
       const std::string auth = req.get_header_value("Authorization");
-      if (auth.rfind("Bearer ", 0) != 0 || !constant_time_equal(trim(auth.substr(7)), *token)) {
+      // Scheme names are case-insensitive (RFC 9110 11.1): "bearer" is as good as "Bearer".
+      if (lower(auth.substr(0, 7)) != "bearer " ||
+          !constant_time_equal(trim(auth.substr(7)), *token)) {
         res.set_header("WWW-Authenticate", "Bearer");
         return refuse({401, "unauthorized", "Unauthorized", "a valid bearer token is required"});
       }
     }
-    if (req.method != "GET" && req.method != "HEAD" && req.method != "POST") {
-      res.set_header("Allow", "GET, HEAD, POST");
+    // Unknown methods were answered 501 by the front; a known one a path does not take is 405.
+    const std::string allow = allowed_methods(req.path);
+    if (allow.empty() && req.method != "GET" && req.method != "HEAD" && req.method != "POST") {
+      return refuse({404, "not-found", "Not found", "no such resource"});
+    }
+    if (!allow.empty() && (", " + allow + ",").find(", " + req.method + ",") == std::string::npos) {
+      res.set_header("Allow", allow);
       return refuse({405, "method-not-allowed", "Method not allowed",
-                     "method " + req.method + " is not supported"});
+                     req.method + " is not allowed on " + req.path + "; it takes " + allow});
+    }
+    // The handlers read one value of a parameter, and the library drops a repeated name=value
+    // pair without a word: repeats are counted in the target as sent.
+    if (const auto repeated = repeated_parameter(req.target)) {
+      const std::string detail = "is given more than once; give it once";
+      return refuse({400, "bad-parameter", "Bad request", *repeated + ": " + detail,
+                     json::array({{{"parameter", *repeated}, {"detail", detail}}})});
+    }
+    // The library would parse a multipart body as form data before any handler saw it.
+    if (has_body && lower(trim(req.get_header_value("Content-Type"))).rfind("multipart/", 0) == 0) {
+      return refuse({415, "unsupported-media-type", "Unsupported media type",
+                     "multipart bodies are not accepted: send " +
+                         std::string(req.path == "/v1/shapes"
+                                         ? "the STL file as Content-Type: model/stl"
+                                         : "the document as Content-Type: application/json")});
     }
     if (req.has_header("Content-Encoding") &&
         lower(trim(req.get_header_value("Content-Encoding"))) != "identity") {
@@ -1327,7 +1516,7 @@ struct Server::Impl {
             return httplib::Server::HandlerResponse::Unhandled;
           }
           write_problem(res, {res.status, "http-" + std::to_string(res.status),
-                              status_title(res.status), status_title(res.status)});
+                              status_title(res.status), library_detail(res.status)});
           return httplib::Server::HandlerResponse::Handled;
         }));
     http.set_logger([this](const httplib::Request&, const httplib::Response& res) {

@@ -85,4 +85,10 @@ class Server {
 // The estimated cost of a job (cycles x estimated clumps of its bed) from its spec and sample key.
 double job_cost(const nlohmann::json& spec, const nlohmann::json& sample_key);
 
+// A JSON document as text in one canonical form, so that equal documents compare equal as text
+// (the fingerprint of an idempotent request): object keys sorted, no whitespace, strings in
+// UTF-8, and a number that is an integral value written as an integer (1, 1.0 and 1e0 are one
+// number, as in RFC 8785, where every number is a double); -0 is 0.
+std::string canonical_json(const nlohmann::json& document);
+
 }  // namespace boxdem::service::api

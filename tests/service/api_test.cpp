@@ -7,6 +7,8 @@
 
 #include <fstream>
 #include <future>
+#include <map>
+#include <random>
 #include <set>
 
 #include "harness.hpp"
@@ -96,7 +98,11 @@ TEST_F(ApiTest, SubmitPollSummaryDownloadAndETag) {
     EXPECT_EQ(refused->get_header_value("Content-Type"), "application/problem+json");
     const json problem = json::parse(refused->body);
     EXPECT_EQ(problem["errors"][0]["parameter"], "format") << bad;
-    EXPECT_NE(problem["detail"].get<std::string>().find("h5 or xdmf"), std::string::npos);
+    // A repeated parameter is refused before the route looks at its value.
+    EXPECT_NE(problem["detail"].get<std::string>().find(
+                  bad.find('&') != std::string::npos ? "given more than once" : "h5 or xdmf"),
+              std::string::npos)
+        << problem.dump();
   }
 
   // ETag: an unchanged job answers 304 with no body.
@@ -182,6 +188,15 @@ TEST_F(ApiTest, IdempotentRetryReturnsTheSameJob) {
   ASSERT_EQ(retry->status, 201);
   EXPECT_EQ(retry->body, first->body);
   EXPECT_EQ(retry->get_header_value("Location"), first->get_header_value("Location"));
+  // Numbers compare as numbers (canonical JSON): 5, 5.0 and 5e0 are one seed.
+  for (const char* same :
+       {R"({"preset": "tiny", "seed": 5.0})", R"({"seed": 5e0, "preset": "tiny"})",
+        R"({"preset":"tiny","seed":0.5e1})"}) {
+    auto r = c.Post("/v1/jobs", key, same, "application/json");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 201) << same << " " << r->body;
+    EXPECT_EQ(r->body, first->body) << same;
+  }
   // Another body with the same key is refused.
   auto other = c.Post("/v1/jobs", key, tiny_spec(6).dump(), "application/json");
   EXPECT_EQ(other->status, 422);
@@ -259,9 +274,80 @@ TEST_F(ApiTest, BadRequestsGetTheirProblemAndChangeNothing) {
     std::string name;
     std::string request;
     int status;
-    std::string pointer;  // expected in errors[] when not empty
+    std::string pointer;      // expected in errors[] when not empty
+    std::string header = {};  // expected in the (lower-cased) response head when not empty
   };
+  const std::string get = "GET /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\n";
+  const std::string tiny = R"({"preset": "tiny"})";
+  const std::string key_ct = json_ct + "Idempotency-Key: ";
+  std::string many_headers;
+  for (int i = 0; i < 1000; ++i) many_headers += "X-" + std::to_string(i) + ": 1\r\n";
+  const std::string cancel_existing = "/v1/jobs/" + existing + "/cancel";
   const std::vector<Case> cases = {
+      // Issue 38: strict bodies, heads and idempotency keys.
+      {"NUL after the value", post_raw("/v1/jobs", json_ct, tiny + std::string("\0GARBAGE", 8)),
+       400, ""},
+      {"NUL then a document",
+       post_raw("/v1/jobs", json_ct, tiny + std::string("\0{\"colour\":1}", 13)), 400, ""},
+      {"bytes after the value", post_raw("/v1/jobs", json_ct, tiny + " {}"), 400, ""},
+      {"repeated JSON name", post_raw("/v1/jobs", json_ct, R"({"seed": 1, "seed": 2})"), 400, ""},
+      {"conflicting Content-Length", post_raw("/v1/jobs", json_ct + "Content-Length: 5\r\n", tiny),
+       400, ""},
+      {"Content-Length and chunked",
+       post_raw("/v1/jobs", json_ct + "Transfer-Encoding: chunked\r\n", chunked("{}", 2)), 400, ""},
+      {"empty Content-Length",
+       "POST /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\n" + json_ct + "Content-Length:\r\n\r\n" + tiny,
+       400, ""},
+      {"header without colon", get + "Foo bar\r\n\r\n", 400, ""},
+      {"NUL in a header", get + std::string("X-A: a\0b\r\n\r\n", 12), 400, ""},
+      {"control in a header", get + "X-A: a\x01b\r\n\r\n", 400, ""},
+      {"bare LF", "GET /v1/jobs HTTP/1.1\nHost: 127.0.0.1\r\n\r\n", 400, ""},
+      {"obsolete folding", get + "X-A: a\r\n b\r\n\r\n", 400, ""},
+      {"space before colon", get + "X-A : a\r\n\r\n", 400, ""},
+      {"two Host headers", get + "Host: 127.0.0.1\r\n\r\n", 400, ""},
+      {"1000 headers", get + many_headers + "\r\n", 431, ""},
+      {"header line over 8 KiB", get + "X-A: " + std::string(9000, 'a') + "\r\n\r\n", 431, ""},
+      {"target over 8 KiB",
+       "GET /v1/jobs?name=" + std::string(9000, 'a') + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", 414,
+       ""},
+      {"HTTP/2.0", "GET /v1/jobs HTTP/2.0\r\nHost: 127.0.0.1\r\n\r\n", 505, ""},
+      {"PROPFIND", "PROPFIND /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", 501, ""},
+      {"lower-case get", "get /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", 501, ""},
+      {"POST on a GET route", post_raw("/v1/jobs/" + existing, json_ct, "{}"), 405, "",
+       "allow: get, head"},
+      {"GET on cancel", "GET " + cancel_existing + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", 405, "",
+       "allow: post"},
+      {"PUT on a list", "PUT /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 0\r\n\r\n",
+       405, "", "allow: get, head, post"},
+      {"PUT elsewhere", "PUT /v2/x HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 0\r\n\r\n", 404,
+       ""},
+      {"multipart",
+       post_raw("/v1/jobs", "Content-Type: multipart/form-data; boundary=x\r\n",
+                "--x\r\nContent-Disposition: form-data; name=\"a\"\r\n\r\n{}\r\n--x--\r\n"),
+       415, ""},
+      {"multipart shape",
+       post_raw("/v1/shapes", "Content-Type: multipart/form-data; boundary=x\r\n", "--x--\r\n"),
+       415, ""},
+      {"+json type", post_raw("/v1/jobs", "Content-Type: application/merge-patch+json\r\n", tiny),
+       415, ""},
+      {"empty idempotency key", post_raw("/v1/jobs", key_ct + "\r\n", tiny), 400, ""},
+      {"blank idempotency key", post_raw("/v1/jobs", key_ct + "  \r\n", tiny), 400, ""},
+      {"NUL in idempotency key", post_raw("/v1/jobs", key_ct + std::string("ab\0cd\r\n", 7), tiny),
+       400, ""},
+      {"control in idempotency key", post_raw("/v1/jobs", key_ct + "ab\177cd\r\n", tiny), 400, ""},
+      {"space in idempotency key", post_raw("/v1/jobs", key_ct + "ab cd\r\n", tiny), 400, ""},
+      {"percent in idempotency key", post_raw("/v1/jobs", key_ct + "a%41\r\n", tiny), 400, ""},
+      {"two idempotency keys", post_raw("/v1/jobs", key_ct + "a\r\nIdempotency-Key: b\r\n", tiny),
+       400, ""},
+      {"repeated limit", "GET /v1/jobs?limit=10&limit=abc HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", 400,
+       ""},
+      {"repeated name", "GET /v1/campaigns?name=a&name=a HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", 400,
+       ""},
+      {"stale If-Match", post_raw(cancel_existing, "If-Match: \"0000000000000000\"\r\n", ""), 412,
+       ""},
+      {"weak If-Match", post_raw(cancel_existing, "If-Match: W/\"0000000000000000\"\r\n", ""), 412,
+       ""},
+      {"bad Range", get + "Range: bytes=abc\r\n\r\n", 416, ""},
       {"malformed JSON", post_raw("/v1/jobs", json_ct, "{\"preset\": "), 400, ""},
       {"invalid UTF-8", post_raw("/v1/jobs", json_ct, "{\"name\": \"\xff\xfe\"}"), 400, ""},
       {"too deep", post_raw("/v1/jobs", json_ct, deep), 400, ""},
@@ -358,6 +444,12 @@ TEST_F(ApiTest, BadRequestsGetTheirProblemAndChangeNothing) {
     ASSERT_NO_THROW(problem = json::parse(r.body)) << r.body;
     EXPECT_EQ(problem["status"], tc.status);
     EXPECT_TRUE(problem.contains("type") && problem.contains("title"));
+    // A detail that says more than the title.
+    EXPECT_NE(problem.value("detail", ""), "") << r.body;
+    EXPECT_NE(problem.value("detail", ""), problem.value("title", "")) << r.body;
+    if (!tc.header.empty()) {
+      EXPECT_NE(r.headers.find(tc.header), std::string::npos) << r.headers;
+    }
     if (!tc.pointer.empty()) {
       bool found = false;
       for (const auto& e : problem.value("errors", json::array())) {
@@ -371,6 +463,116 @@ TEST_F(ApiTest, BadRequestsGetTheirProblemAndChangeNothing) {
   EXPECT_EQ(get_json(c, "/v1/health")["status"], "ok");
 }
 
+// Issue 38: 1,000 requests, each a valid one with one defect drawn at random (a fixed seed), get
+// a 4xx problem (501 for an unknown method): none is served (2xx), none breaks the server (5xx),
+// and nothing is stored.
+TEST_F(ApiTest, GeneratedBadRequestsGetNo2xxAnd5xx) {
+  auto c = client();
+  post_json(c, "/v1/jobs", tiny_spec(1));
+  const fs::path db = data / "boxdem.db";
+  const std::string before = database_dump(db);
+  std::mt19937 rng(38);
+  const auto pick = [&](size_t n) { return static_cast<size_t>(rng() % n); };
+  const auto word = [&](size_t n) {
+    std::string w;
+    for (size_t i = 0; i < n; ++i) w += static_cast<char>('a' + pick(26));
+    return w;
+  };
+  const std::set<std::string> methods = {"GET",     "HEAD",    "POST",  "PUT",  "DELETE",
+                                         "CONNECT", "OPTIONS", "TRACE", "PATCH"};
+  const char* const bad_types[] = {"application/merge-patch+json",
+                                   "multipart/form-data; boundary=x", "text/plain",
+                                   "application/x-www-form-urlencoded", "application/jsonx"};
+  const char forbidden_in_key[] = {'\x01', '\x1f', '\x7f', '%', ' ', '\x80', '\xff', '\0'};
+  std::map<int, int> statuses;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 1000; ++i) {
+    std::string body = "{\"preset\": \"tiny\", \"seed\": " + std::to_string(1 + pick(1000)) + "}";
+    std::string method = "POST", target = "/v1/jobs";
+    std::vector<std::string> headers = {"Host: 127.0.0.1", "Content-Type: application/json"};
+    bool length = true;
+    const size_t defect = pick(12);
+    switch (defect) {
+      case 0:  // a NUL anywhere in the body
+        body.insert(pick(body.size() + 1), 1, '\0');
+        break;
+      case 1:  // bytes after the value
+        body += static_cast<char>('!' + pick(94)) + word(pick(8));
+        break;
+      case 2:  // a header line without a colon
+        headers.insert(headers.begin() + 1 + static_cast<long>(pick(2)), word(1 + pick(10)));
+        break;
+      case 3: {  // a control character in a header value
+        std::string& h = headers[pick(2)];
+        const size_t ctl = pick(32);
+        h.insert(h.find(':') + 2 + pick(h.size() - h.find(':') - 2), 1,
+                 static_cast<char>(ctl == '\t' ? 0 : ctl));  // a tab is allowed in a value
+        break;
+      }
+      case 4:  // a second, different Content-Length
+        headers.push_back("Content-Length: " + std::to_string(body.size() + 1 + pick(50)));
+        break;
+      case 5: {  // an unknown method (or a known one in the wrong case)
+        do {
+          method = word(3 + pick(6));
+          if (pick(2)) {
+            for (auto& ch : method) ch = static_cast<char>(std::toupper(ch));
+          }
+        } while (methods.count(method));
+        break;
+      }
+      case 6: {  // a bad idempotency key: empty, repeated, or with a forbidden character inside
+        const size_t how = pick(3);
+        if (how == 0) {
+          headers.push_back("Idempotency-Key:" + std::string(pick(3), ' '));
+        } else if (how == 1) {
+          headers.push_back("Idempotency-Key: " + word(8));
+          headers.push_back("Idempotency-Key: " + word(8));
+        } else {
+          std::string k = word(2 + pick(20));
+          k.insert(1 + pick(k.size() - 1), 1, forbidden_in_key[pick(sizeof forbidden_in_key)]);
+          headers.push_back("Idempotency-Key: " + k);
+        }
+        break;
+      }
+      case 7:  // a repeated query parameter
+        method = "GET";
+        target = "/v1/jobs?limit=" + std::to_string(1 + pick(200)) + "&limit=" + word(2);
+        body.clear();
+        length = false;
+        break;
+      case 8:  // an unknown field
+        body.insert(1, "\"zz_" + word(1 + pick(10)) + "\": " + std::to_string(pick(100)) + ", ");
+        break;
+      case 9:  // a repeated name
+        body.insert(1, "\"seed\": " + std::to_string(pick(100)) + ", ");
+        break;
+      case 10:  // a content type other than application/json
+        headers[1] = std::string("Content-Type: ") + bad_types[pick(std::size(bad_types))];
+        break;
+      default:  // a method the route does not take
+        method = pick(2) ? "PUT" : "DELETE";
+        break;
+    }
+    std::string request = method + " " + target + " HTTP/1.1\r\n";
+    for (const auto& h : headers) request += h + "\r\n";
+    if (length) request += "Content-Length: " + std::to_string(body.size()) + "\r\n";
+    request += "\r\n" + body;
+    const RawResponse r = raw_request(server->port(), request);
+    ++statuses[r.status];
+    // 501 is the one 5xx: RFC 9110 15.6.2's answer to a method the server does not recognise.
+    ASSERT_TRUE((r.status >= 400 && r.status < 500) || (defect == 5 && r.status == 501))
+        << "defect " << defect << " got " << r.status << ": " << json(request).dump() << "\n"
+        << r.body;
+  }
+  std::string tally;
+  for (const auto& [status, n] : statuses)
+    tally += std::to_string(status) + ": " + std::to_string(n) + " ";
+  std::printf("1000 generated requests in %.2f s: %s\n", seconds_since(t0), tally.c_str());
+  EXPECT_EQ(database_dump(db), before);
+  EXPECT_EQ(get_json(c, "/v1/health")["status"], "ok");
+}
+
 TEST_F(ApiTest, NonLoopbackBindNeedsAToken) {
   Process p({BOXDEM_BINARY, "serve", "--port", "0", "--bind", "0.0.0.0", "--data",
              (dir.path() / "other").string()},
@@ -381,12 +583,23 @@ TEST_F(ApiTest, NonLoopbackBindNeedsAToken) {
 
   const fs::path token = dir.path() / "token";
   { std::ofstream(token) << "s3cret\n"; }
+  fs::permissions(token, fs::perms::others_read, fs::perm_options::add);
   ServerProcess guarded(dir.path() / "guarded", {"--token-file", token.string()});
   auto c = guarded.client();
   EXPECT_EQ(c.Get("/v1/jobs")->status, 401);
   EXPECT_EQ(c.Get("/v1/jobs", {{"Authorization", "Bearer wrong"}})->status, 401);
   EXPECT_EQ(c.Get("/v1/jobs", {{"Authorization", "Bearer s3cret"}})->status, 200);
+  // Scheme names are case-insensitive.
+  EXPECT_EQ(c.Get("/v1/jobs", {{"Authorization", "bearer s3cret"}})->status, 200);
+  EXPECT_EQ(c.Get("/v1/jobs", {{"Authorization", "BEARER s3cret"}})->status, 200);
+  EXPECT_EQ(c.Get("/v1/jobs", {{"Authorization", "Basic s3cret"}})->status, 401);
   EXPECT_EQ(c.Get("/v1/health")->status, 200);
+  // The token file is readable by everyone: the server said so at start.
+  std::ifstream log(dir.path() / "server.log");
+  const std::string logged((std::istreambuf_iterator<char>(log)), {});
+  EXPECT_NE(logged.find("is readable by every user of this machine; chmod 600 it"),
+            std::string::npos)
+      << logged;
 }
 
 }  // namespace
