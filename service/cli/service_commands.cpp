@@ -114,7 +114,18 @@ std::string parse_numbers(Args& args, std::initializer_list<NumberOption> option
 }
 
 // The first line of a token file, without trailing white space; nullopt if unreadable or empty.
+// A token others can read is no secret: say so (it still works, so that a shared test setup
+// keeps running), naming the fix.
+void warn_if_readable_by_others(const std::string& path) {
+  std::error_code ec;
+  const auto perms = std::filesystem::status(path, ec).permissions();
+  if (ec || (perms & std::filesystem::perms::others_read) == std::filesystem::perms::none) return;
+  std::cerr << "boxdem: warning: the token file " << path
+            << " is readable by every user of this machine; chmod 600 it\n";
+}
+
 std::optional<std::string> read_token(const std::string& path) {
+  warn_if_readable_by_others(path);
   std::ifstream in(path);
   std::stringstream ss;
   ss << in.rdbuf();
