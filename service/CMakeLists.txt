@@ -35,4 +35,6 @@ target_link_libraries(boxdem_service ${scope} boxdem_solver SQLite::SQLite3 PkgC
 
 file(GLOB BOXDEM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(boxdem ${BOXDEM_CLI_SOURCES})
-target_link_libraries(boxdem PRIVATE boxdem_service boxdem_solver)
+# The command line's parser (Debian's libcli11-dev, header-only).
+find_package(CLI11 CONFIG REQUIRED)
+target_link_libraries(boxdem PRIVATE boxdem_service boxdem_solver CLI11::CLI11)

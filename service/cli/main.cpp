@@ -1,60 +1,106 @@
-// The `boxdem` command line: git-style subcommands over the solver and the service.
-#include <cstring>
+// The `boxdem` command line: git-style subcommands over the solver and the service, parsed in
+// one CLI11 tree (args.hpp). Exit codes: 0 done (and --help, --version), 2 a usage error, others
+// as each command says.
 #include <iostream>
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include "service/cli/args.hpp"
 #include "service/cli/commands.hpp"
-#include "service/cli/service_commands.hpp"
 #include "solver/core/version.hpp"
 
 namespace {
 
-struct Command {
+using boxdem::cli::Command;
+
+struct Entry {
   const char* name;
-  int (*run)(int, char**);
   const char* help;
+  std::unique_ptr<Command> (*make)(CLI::App&);
 };
 
-constexpr Command kCommands[] = {
-    {"run", boxdem::cli::cmd_run, "run a box test: boxdem run SPEC.json -o OUT.h5 [--resume]"},
-    {"summary", boxdem::cli::cmd_summary,
-     "a results file's summary: JSON, or --table / --csv per cycle"},
-    {"plot", boxdem::cli::cmd_plot, "the paper's figures of runs: boxdem plot RUN.h5... -o DIR"},
-    {"prepare", boxdem::cli::cmd_prepare,
-     "prepare a ballast bed: boxdem prepare SPEC.json -o sample.h5"},
-    {"pad-test", boxdem::cli::cmd_pad_test, "the pad's 1-D compression/tension test"},
-    {"scene", boxdem::cli::cmd_scene, "run a generic scene: boxdem scene SCENE.json"},
-    {"serve", boxdem::cli::cmd_serve, "start the HTTP job service"},
-    {"worker", boxdem::cli::cmd_worker, "start a worker that runs queued jobs"},
+constexpr Entry kCommands[] = {
+    {"run", "run a box test: boxdem run SPEC.json -o OUT.h5 [--resume]", boxdem::cli::make_run},
+    {"summary", "a results file's summary: JSON, or --table / --csv per cycle",
+     boxdem::cli::make_summary},
+    {"plot", "the paper's figures of runs: boxdem plot RUN.h5... -o DIR", boxdem::cli::make_plot},
+    {"prepare", "prepare a ballast bed: boxdem prepare SPEC.json -o sample.h5",
+     boxdem::cli::make_prepare},
+    {"pad-test", "the pad's 1-D compression/tension test", boxdem::cli::make_pad_test},
+    {"scene", "run a generic scene: boxdem scene SCENE.json", boxdem::cli::make_scene},
+    {"serve", "start the HTTP job service", boxdem::cli::make_serve},
+    {"worker", "start a worker that runs queued jobs", boxdem::cli::make_worker},
 };
 
-void usage(std::ostream& os) {
-  os << "usage: boxdem <command> [args]   (boxdem <command> --help for details)\n\ncommands:\n";
-  for (const auto& c : kCommands)
-    os << "  " << c.name << std::string(10 - std::strlen(c.name), ' ') << c.help << "\n";
-  os << "  --version print the version\n";
+int usage_errors(const std::string& who, const std::vector<std::string>& errors) {
+  for (const std::string& e : errors) std::cerr << who << ": " << e << "\n";
+  std::cerr << "(" << who << " --help lists the options)\n";
+  return 2;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    usage(std::cerr);
-    return 2;
+  CLI::App root("A DEM solver for the railway-ballast box test, and its HTTP job service.",
+                "boxdem");
+  boxdem::cli::configure(root);
+  root.set_version_flag("--version", "boxdem " + boxdem::version_string(), "print the version");
+  root.require_subcommand(0, 1);
+  root.footer("boxdem COMMAND --help lists a command's options.");
+  std::vector<std::pair<const CLI::App*, std::unique_ptr<Command>>> commands;
+  std::vector<std::string> names;
+  for (const Entry& e : kCommands) {
+    CLI::App* sub = root.add_subcommand(e.name, e.help);
+    boxdem::cli::configure(*sub);
+    commands.emplace_back(sub, e.make(*sub));
+    names.emplace_back(e.name);
   }
-  const std::string cmd = argv[1];
-  if (cmd == "--version") {
-    std::cout << "boxdem " << boxdem::version_string() << "\n";
-    return 0;
+
+  std::vector<std::string> args(argv + 1, argv + argc);
+  // `boxdem help [COMMAND]`, as git answers it.
+  if (!args.empty() && args[0] == "help") {
+    args.erase(args.begin());
+    args.resize(std::min<std::size_t>(args.size(), 1));
+    args.push_back("--help");
   }
-  if (cmd == "--help" || cmd == "help") {
-    usage(std::cout);
-    return 0;
+  args = boxdem::cli::join_option_values(root, std::move(args));
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 pops from the back
+  try {
+    root.parse(reversed);
+  } catch (const CLI::Success& e) {  // --help, --version
+    return root.exit(e);
+  } catch (const CLI::ParseError& e) {
+    const auto chosen = root.get_subcommands();
+    return usage_errors(chosen.empty() ? "boxdem" : "boxdem " + chosen.front()->get_name(),
+                        {e.what()});
   }
-  for (const auto& c : kCommands) {
-    if (cmd == c.name) return c.run(argc - 1, argv + 1);
+
+  std::vector<std::string> errors;
+  for (const std::string& extra : root.remaining()) {
+    const bool option = extra.size() > 1 && extra[0] == '-';
+    const std::string near =
+        boxdem::cli::closest(option ? extra.substr(0, extra.find('=')) : extra,
+                             option ? std::vector<std::string>{"--help", "--version"} : names);
+    const std::string quote = option ? "" : "'";
+    errors.push_back((option ? "unknown option " : "unknown command ") + quote + extra + quote +
+                     (near.empty() ? "" : " (did you mean " + quote + near + quote + "?)"));
+    if (!option) break;  // what follows belongs to the misspelt command
   }
-  std::cerr << "boxdem: unknown command '" << cmd << "'\n";
-  usage(std::cerr);
-  return 2;
+  const auto chosen = root.get_subcommands();
+  if (chosen.empty()) {
+    if (errors.empty()) {
+      std::cerr << root.help();
+      return 2;
+    }
+    return usage_errors("boxdem", errors);
+  }
+  for (auto& [app, command] : commands) {
+    if (app != chosen.front()) continue;
+    for (std::string& e : command->errors()) errors.push_back(std::move(e));
+    if (!errors.empty()) return usage_errors("boxdem " + app->get_name(), errors);
+    return command->run();
+  }
+  return 2;  // not reached: every subcommand has its command
 }

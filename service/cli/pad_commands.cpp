@@ -2,16 +2,19 @@
 // test (solver/scenario/pad_test.hpp). Prints the figures as JSON on stdout and, with -o, writes
 // the force-displacement curves (the paper's Fig. 8) to an HDF5 file. --ballast-study adds the
 // ballast-pad contact study (pad_study.hpp) for the spec's pad. Exit codes: 0 done, 1 the run
-// failed, 2 bad arguments or spec (the message names the field).
+// failed, 2 bad arguments or spec (each schema violation named by its JSON pointer).
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "service/cli/commands.hpp"
 #include "service/cli/read_input.hpp"
+#include "service/cli/spec_check.hpp"
 #include "solver/core/error.hpp"
 #include "solver/scenario/pad_json.hpp"
 #include "solver/scenario/pad_study.hpp"
@@ -21,51 +24,41 @@ namespace boxdem::cli {
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: boxdem pad-test SPEC.json [-o OUT.h5] [--ballast-study]\n"
-    "  SPEC.json: {\"pad\": \"soft\"|\"hard\"|\"table3\"|\"table4\"|{...}, \"patch\": "
-    "{\"columns\": 20,\n"
-    "             \"rows\": 20}|\"full\", \"max_stress_Pa\": 533333, \"modes\": [\"compression\",\n"
-    "             \"tension\"], \"calibrate_to_N_per_mm3\": 0.092, ...}  (- reads stdin;\n"
-    "             schemas/pad-test.schema.json has every field)\n"
-    "  -o OUT.h5: write the curves (datasets with units) and the figures\n"
-    "  --ballast-study: also compare the ballast-pad contact laws (modulus, indentation, step)\n";
+constexpr const char* kFooter =
+    "SPEC: {\"pad\": \"soft\"|\"hard\"|\"table3\"|\"table4\"|{...}, \"patch\": {\"columns\": 20,\n"
+    "       \"rows\": 20}|\"full\", \"max_stress_Pa\": 533333, \"modes\": [\"compression\",\n"
+    "       \"tension\"], \"calibrate_to_N_per_mm3\": 0.092, ...}  (- reads stdin;\n"
+    "       schemas/pad-test.schema.json has every field)\n"
+    "Prints the figures as JSON on stdout. Exit codes: 0 done, 1 the run failed, 2 bad arguments\n"
+    "or spec (every schema violation listed with its JSON pointer).";
 
-}  // namespace
+class PadTestCommand : public Command {
+ public:
+  explicit PadTestCommand(CLI::App& app) : Command(app) {
+    app.footer(kFooter);
+    args_.require(args_.text("SPEC", spec_path, "the pad test's spec, or - for standard input"),
+                  "SPEC");
+    args_.text("-o,--output", out_path,
+               "write the curves (datasets with units) and the figures to this HDF5 file");
+    args_.flag("--ballast-study", study,
+               "also compare the ballast-pad contact laws (modulus, indentation, step)");
+  }
 
-int cmd_pad_test(int argc, char** argv) {
+  int run() override;
+
+ private:
   std::string spec_path, out_path;
   bool study = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      return 0;
-    }
-    if (a == "-o" || a == "--output") {
-      if (i + 1 >= argc) {
-        std::cerr << "boxdem pad-test: " << a << " needs a file name\n" << kUsage;
-        return 2;
-      }
-      out_path = argv[++i];
-    } else if (a == "--ballast-study") {
-      study = true;
-    } else if (spec_path.empty() && (a == "-" || a.rfind("-", 0) != 0)) {
-      spec_path = a;
-    } else {
-      std::cerr << "boxdem pad-test: unexpected argument '" << a << "'\n" << kUsage;
-      return 2;
-    }
-  }
-  if (spec_path.empty()) {
-    std::cerr << kUsage;
-    return 2;
-  }
+};
 
+int PadTestCommand::run() {
   nlohmann::json given;
   scenario::PadTestRequest request;
   try {
     given = nlohmann::json::parse(read_all(spec_path));
+    if (report_schema_violations(given, "pad-test.schema.json", "boxdem pad-test", spec_path)) {
+      return 2;
+    }
     request = scenario::pad_test_request_from_json(given);
   } catch (const SpecError& e) {
     std::cerr << "boxdem pad-test: " << spec_path << ": "
@@ -112,6 +105,12 @@ int cmd_pad_test(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+std::unique_ptr<Command> make_pad_test(CLI::App& app) {
+  return std::make_unique<PadTestCommand>(app);
 }
 
 }  // namespace boxdem::cli

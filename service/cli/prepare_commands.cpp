@@ -12,14 +12,17 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "service/cli/commands.hpp"
 #include "service/cli/read_input.hpp"
+#include "service/cli/spec_check.hpp"
 #include "solver/core/error.hpp"
 #include "solver/scenario/sample.hpp"
 #include "solver/scenario/sample_file.hpp"
@@ -30,28 +33,23 @@ namespace boxdem::cli {
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: boxdem prepare SPEC.json -o sample.h5 [--checkpoint FILE] [--resume] [--threads N]\n"
-    "                      [--quiet]\n"
-    "  SPEC.json: a job spec (schemas/job-spec.schema.json); the fields that decide the bed are\n"
-    "             used: preset, seed, breakage, asperity, ballast, preparation, walls, box. E.g.\n"
-    "             {\"preset\": \"paper\"|\"smoke\"|\"tiny\", \"seed\": 1, \"breakage\": "
+// What the help says of the spec, beyond the options.
+constexpr const char* kFooter =
+    "SPEC: a job spec (schemas/job-spec.schema.json); the fields that decide the bed are used:\n"
+    "  preset, seed, breakage, asperity, ballast, preparation, walls, box. E.g.\n"
+    "  {\"preset\": \"paper\"|\"smoke\"|\"tiny\", \"seed\": 1, \"breakage\": "
     "\"none\"|\"asperity\",\n"
-    "              \"ballast\": {\"shapes\": [...], \"clump_count\": 0, \"pebbles_per_clump\": 41, "
-    "...},\n"
-    "              \"preparation\": {\"settle\": {\"gravity_m_per_s2\": 10, \"max_time_s\": 1,\n"
-    "                                         \"equilibrium\": {\"max_mean_force_ratio\": 0.05}},\n"
-    "                              \"compact\": {...}, \"relax\": {...}, ...}}\n"
-    "             (- reads stdin; fields as in solver/scenario/sample.hpp). `boxdem run` with the\n"
-    "             same spec and --sample sample.h5 starts from this bed; a spec whose bed differs\n"
-    "             is refused, naming the field.\n"
-    "  -o sample.h5: the prepared bed (written atomically)\n"
-    "  --checkpoint FILE: the preparation's checkpoints (default sample.h5.ckpt): at each\n"
-    "             phase's start, every 0.25 s simulated, and on SIGTERM or Ctrl-C (exit 3);\n"
-    "             removed once the sample is written\n"
-    "  --resume: continue from the checkpoint (the same bed, bit for bit, as without a stop)\n"
-    "  --threads N: OpenMP threads (default: as OMP_NUM_THREADS); the bed does not depend on it\n"
-    "  --quiet: no progress on stderr\n";
+    "   \"ballast\": {\"shapes\": [...], \"clump_count\": 0, \"pebbles_per_clump\": 41, ...},\n"
+    "   \"preparation\": {\"settle\": {\"gravity_m_per_s2\": 10, \"max_time_s\": 1,\n"
+    "                              \"equilibrium\": {\"max_mean_force_ratio\": 0.05}},\n"
+    "                   \"compact\": {...}, \"relax\": {...}, ...}}\n"
+    "  (- reads stdin; fields as in solver/scenario/sample.hpp). `boxdem run` with the same spec\n"
+    "  and --sample sample.h5 starts from this bed; a spec whose bed differs is refused, naming\n"
+    "  the field.\n"
+    "Checkpoints are written at each phase's start, every 0.25 s simulated, and on SIGTERM or\n"
+    "Ctrl-C (exit 3), and removed once the sample is written. Progress (phase, percent, ETA) goes\n"
+    "to stderr, the bed's statistics as JSON to stdout. Exit codes: 0 done, 1 the preparation\n"
+    "failed, 2 bad arguments or spec (every schema violation listed), 3 interrupted.";
 
 // Set by SIGINT/SIGTERM, read by the preparation loop: a signal handler can only reach a
 // lock-free atomic with static storage, so this one flag is the exception to "no globals".
@@ -80,58 +78,38 @@ std::string format_seconds(double s) {
   return buf;
 }
 
-}  // namespace
+class PrepareCommand : public Command {
+ public:
+  explicit PrepareCommand(CLI::App& app) : Command(app) {
+    app.footer(kFooter);
+    args_.require(args_.text("SPEC", spec_path, "the job spec, or - for standard input"), "SPEC");
+    args_.require(args_.text("-o,--output", out_path, "the prepared bed (written atomically)"),
+                  "-o sample.h5");
+    args_.text("--checkpoint", checkpoint, "the preparation's checkpoints", "sample.h5.ckpt");
+    args_.flag("--resume", resume,
+               "continue from the checkpoint (the same bed, bit for bit, as without a stop)");
+    args_.threads(threads, "as OMP_NUM_THREADS, else all cores");
+    args_.flag("-q,--quiet", quiet, "no progress on stderr");
+  }
 
-int cmd_prepare(int argc, char** argv) {
+  int run() override;
+
+ private:
   std::string spec_path, out_path, checkpoint;
   int threads = 0;
   bool quiet = false, resume = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      return 0;
-    }
-    if (a == "-o" || a == "--output" || a == "--threads" || a == "--checkpoint") {
-      if (i + 1 >= argc) {
-        std::cerr << "boxdem prepare: " << a << " needs a value\n" << kUsage;
-        return 2;
-      }
-      const std::string v = argv[++i];
-      if (a == "--threads") {
-        try {
-          std::size_t used = 0;
-          threads = std::stoi(v, &used);
-          if (used != v.size() || threads < 1 || threads > 1024) throw std::out_of_range(v);
-        } catch (const std::exception&) {
-          std::cerr << "boxdem prepare: --threads must be an integer 1-1024\n";
-          return 2;
-        }
-      } else if (a == "--checkpoint") {
-        checkpoint = v;
-      } else {
-        out_path = v;
-      }
-    } else if (a == "--quiet" || a == "-q") {
-      quiet = true;
-    } else if (a == "--resume") {
-      resume = true;
-    } else if (spec_path.empty() && (a == "-" || a.rfind("-", 0) != 0)) {
-      spec_path = a;
-    } else {
-      std::cerr << "boxdem prepare: unexpected argument '" << a << "'\n" << kUsage;
-      return 2;
-    }
-  }
-  if (spec_path.empty() || out_path.empty()) {
-    std::cerr << kUsage;
-    return 2;
-  }
+};
+
+int PrepareCommand::run() {
   if (checkpoint.empty()) checkpoint = out_path + ".ckpt";
 
   spec::JobSpec spec;
   try {
-    spec = spec::parse_job_spec(nlohmann::json::parse(read_all(spec_path)));
+    const nlohmann::json given = nlohmann::json::parse(read_all(spec_path));
+    if (report_schema_violations(given, "job-spec.schema.json", "boxdem prepare", spec_path)) {
+      return 2;
+    }
+    spec = spec::parse_job_spec(given);
   } catch (const SpecError& e) {
     std::cerr << "boxdem prepare: " << spec_path << ": " << e.what() << "\n";
     return 2;
@@ -225,6 +203,12 @@ int cmd_prepare(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+std::unique_ptr<Command> make_prepare(CLI::App& app) {
+  return std::make_unique<PrepareCommand>(app);
 }
 
 }  // namespace boxdem::cli

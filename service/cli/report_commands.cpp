@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -22,24 +23,6 @@ extern char** environ;
 namespace boxdem::cli {
 
 namespace {
-
-void summary_usage(std::ostream& os) {
-  os << "usage: boxdem summary [--json | --table | --csv] FILE\n"
-        "Prints a run's summary. FILE is a results file (.h5), a summary JSON file (what\n"
-        "GET /v1/jobs/{id}/summary returns), or - for a summary JSON on standard input.\n"
-        "  --json   the summary as JSON (default)\n"
-        "  --table  one row a cycle for a terminal, then validity and warnings\n"
-        "  --csv    every per-cycle quantity, one row a cycle\n";
-}
-
-void plot_usage(std::ostream& os) {
-  os << "usage: boxdem plot FILE.h5 [FILE.h5 ...] -o DIR [--label NAME ...] [--png]\n"
-        "Draws the paper's figures as SVG into DIR (created if missing), with an index.html\n"
-        "that shows them all. FILE is a box-test results file or a pad-test file (Fig. 8).\n"
-        "Several files are drawn side by side: one line per run.\n"
-        "  --label NAME  legend name of the files, in order (default: each file's stem)\n"
-        "  --png         also write PNGs, with rsvg-convert (Debian package librsvg2-bin)\n";
-}
 
 nlohmann::json load_summary(const std::string& path) {
   if (path == "-" || std::filesystem::path(path).extension() == ".json") {
@@ -72,37 +55,34 @@ std::string html_escape(const std::string& s) {
   return report::xml_escape(s);
 }
 
-}  // namespace
+class SummaryCommand : public Command {
+ public:
+  explicit SummaryCommand(CLI::App& app) : Command(app) {
+    app.footer(
+        "FILE is a results file (.h5), a summary JSON file (what GET /v1/jobs/{id}/summary\n"
+        "returns), or - for a summary JSON on standard input.");
+    args_.require(args_.text("FILE", file, "the results file or summary"), "FILE");
+    CLI::Option* json = args_.flag("--json", as_json, "the summary as JSON (the default)");
+    CLI::Option* table =
+        args_.flag("--table", table_, "one row a cycle for a terminal, then validity and warnings");
+    CLI::Option* csv = args_.flag("--csv", csv_, "every per-cycle quantity, one row a cycle");
+    json->excludes(table)->excludes(csv);
+    table->excludes(csv);
+  }
 
-int cmd_summary(int argc, char** argv) {
-  std::string format = "json", file;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      summary_usage(std::cout);
-      return 0;
-    } else if (a == "--json" || a == "--table" || a == "--csv") {
-      format = a.substr(2);
-    } else if (a.size() > 1 && a[0] == '-') {
-      std::cerr << "boxdem summary: unknown option '" << a << "'\n";
-      summary_usage(std::cerr);
-      return 2;
-    } else if (file.empty()) {
-      file = a;
-    } else {
-      std::cerr << "boxdem summary: one FILE only (got '" << file << "' and '" << a << "')\n";
-      return 2;
-    }
-  }
-  if (file.empty()) {
-    summary_usage(std::cerr);
-    return 2;
-  }
+  int run() override;
+
+ private:
+  std::string file;
+  bool as_json = false, table_ = false, csv_ = false;
+};
+
+int SummaryCommand::run() {
   try {
     const nlohmann::json s = load_summary(file);
-    if (format == "table") {
+    if (table_) {
       std::cout << report::cycle_table(s);
-    } else if (format == "csv") {
+    } else if (csv_) {
       std::cout << report::cycle_csv(s);
     } else {
       std::cout << s.dump(2) << "\n";
@@ -114,42 +94,40 @@ int cmd_summary(int argc, char** argv) {
   }
 }
 
-int cmd_plot(int argc, char** argv) {
+class PlotCommand : public Command {
+ public:
+  explicit PlotCommand(CLI::App& app) : Command(app) {
+    app.footer(
+        "Draws the paper's figures as SVG into DIR (created if missing), with an index.html that\n"
+        "shows them all. FILE is a box-test results file or a pad-test file (Fig. 8). Several\n"
+        "files are drawn side by side: one line per run.");
+    args_.text("FILE", files, "results files (.h5), one or more; required");
+    args_.text("-o,--output", out_dir, "the folder of the figures; required");
+    args_.text("--label", labels,
+               "legend name of the files, once for each, in order (default: each file's stem)");
+    args_.flag("--png", png, "also write PNGs, with rsvg-convert (Debian package librsvg2-bin)");
+  }
+
+  std::vector<std::string> errors() const override {
+    std::vector<std::string> e = args_.errors();
+    if (files.empty()) e.push_back("no FILE given");
+    if (out_dir.empty()) e.push_back("-o DIR is required");
+    if (!labels.empty() && labels.size() != files.size()) {
+      e.push_back(std::to_string(labels.size()) + " --label for " + std::to_string(files.size()) +
+                  " files; give one for each file or none");
+    }
+    return e;
+  }
+
+  int run() override;
+
+ private:
   std::vector<std::string> files, labels;
   std::string out_dir;
   bool png = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      plot_usage(std::cout);
-      return 0;
-    } else if (a == "-o" || a == "--output" || a == "--label") {
-      if (i + 1 >= argc) {
-        std::cerr << "boxdem plot: " << a << " needs a value\n";
-        return 2;
-      }
-      (a == "--label" ? labels.emplace_back(argv[++i]) : out_dir = argv[++i]);
-    } else if (a == "--png") {
-      png = true;
-    } else if (a.size() > 1 && a[0] == '-') {
-      std::cerr << "boxdem plot: unknown option '" << a << "'\n";
-      plot_usage(std::cerr);
-      return 2;
-    } else {
-      files.push_back(a);
-    }
-  }
-  if (files.empty() || out_dir.empty()) {
-    std::cerr << "boxdem plot: " << (files.empty() ? "no FILE given" : "-o DIR is required")
-              << "\n";
-    plot_usage(std::cerr);
-    return 2;
-  }
-  if (!labels.empty() && labels.size() != files.size()) {
-    std::cerr << "boxdem plot: " << labels.size() << " --label for " << files.size()
-              << " files; give one for each file or none\n";
-    return 2;
-  }
+};
+
+int PlotCommand::run() {
   std::vector<report::RunData> runs;
   for (std::size_t i = 0; i < files.size(); ++i) {
     try {
@@ -194,6 +172,16 @@ int cmd_plot(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+std::unique_ptr<Command> make_summary(CLI::App& app) {
+  return std::make_unique<SummaryCommand>(app);
+}
+
+std::unique_ptr<Command> make_plot(CLI::App& app) {
+  return std::make_unique<PlotCommand>(app);
 }
 
 }  // namespace boxdem::cli

@@ -1,62 +1,66 @@
-// `boxdem scene SCENE.json [-o OUT] [--threads N] [--quiet]`: runs a generic scene
+// `boxdem scene SCENE.json [-o OUT] [--threads N] [--check]`: runs a generic scene
 // (solver/scenario/scene.hpp, format schemas/scene.schema.json) and prints a JSON summary on
-// stdout. Exit codes: 0 done, 1 the run failed, 2 bad arguments or scene (the message names the
-// field as a JSON pointer).
+// stdout. Exit codes: 0 done, 1 the run failed, 2 bad arguments or scene (each schema violation
+// named by its JSON pointer).
+#include <fstream>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "service/cli/commands.hpp"
+#include "service/cli/spec_check.hpp"
 #include "solver/core/error.hpp"
 #include "solver/scenario/scene.hpp"
 
 namespace boxdem::cli {
 
 namespace {
-constexpr const char* kUsage =
-    "usage: boxdem scene SCENE.json [-o OUT.h5|OUT.csv] [--threads N] [--check]\n"
-    "  SCENE.json: materials, contacts, spheres/sphere_files/clumps, walls, gravity_m_per_s2,\n"
-    "              damping, time_step, steps or duration_s, output (schemas/scene.schema.json)\n"
-    "  -o OUT: write the records here instead of the scene's output.file (every 100 steps\n"
-    "          unless the scene says otherwise; the format follows the extension)\n"
-    "  --threads N: OpenMP threads (results do not depend on it)\n"
-    "  --check: validate and build the scene, run nothing\n";
+
+// Every schema violation of the scene file, listed; false when the file is valid, or cannot be
+// read as JSON (load_scene_file says so).
+bool scene_has_violations(const std::string& path) {
+  std::ifstream in(path);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception&) {
+    return false;
+  }
+  return report_schema_violations(j, "scene.schema.json", "boxdem scene", path);
+}
+
+constexpr const char* kFooter =
+    "SCENE: materials, contacts, spheres/sphere_files/clumps, walls, gravity_m_per_s2, damping,\n"
+    "       time_step, steps or duration_s, output (schemas/scene.schema.json)\n"
+    "Prints a JSON summary on stdout. Exit codes: 0 done, 1 the run failed, 2 bad arguments or\n"
+    "scene (every schema violation listed with its JSON pointer).";
+
+class SceneCommand : public Command {
+ public:
+  explicit SceneCommand(CLI::App& app) : Command(app) {
+    app.footer(kFooter);
+    args_.require(args_.text("SCENE", path, "the scene file"), "SCENE");
+    args_.text("-o,--output", out,
+               "write the records here instead of the scene's output.file (every 100 steps "
+               "unless the scene says otherwise; .csv: CSV, else HDF5)");
+    args_.threads(threads, "the scene's \"threads\", else as OMP_NUM_THREADS");
+    args_.flag("--check", check, "validate and build the scene, run nothing");
+  }
+
+  int run() override;
+
+ private:
+  std::string path, out;
+  int threads = 0;
+  bool check = false;
+};
+
 }  // namespace
 
-int cmd_scene(int argc, char** argv) {
-  std::string path, out;
-  int threads = -1;
-  bool check = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      return 0;
-    } else if ((a == "-o" || a == "--output") && i + 1 < argc) {
-      out = argv[++i];
-    } else if (a == "--threads" && i + 1 < argc) {
-      try {
-        threads = std::stoi(argv[++i]);
-      } catch (const std::exception&) {
-        threads = -2;
-      }
-      if (threads < 0) {
-        std::cerr << "boxdem scene: --threads needs a number >= 0\n";
-        return 2;
-      }
-    } else if (a == "--check") {
-      check = true;
-    } else if (path.empty() && (a.empty() || a[0] != '-')) {
-      path = a;
-    } else {
-      std::cerr << "boxdem scene: unexpected argument '" << a << "'\n" << kUsage;
-      return 2;
-    }
-  }
-  if (path.empty()) {
-    std::cerr << kUsage;
-    return 2;
-  }
+int SceneCommand::run() {
+  if (scene_has_violations(path)) return 2;
   scenario::Scene scene;
   try {
     scene = scenario::load_scene_file(path);
@@ -81,7 +85,7 @@ int cmd_scene(int argc, char** argv) {
     }
     scene.world.settings().track_energy = scene.output.energies;
   }
-  if (threads >= 0) scene.threads = threads;
+  if (threads > 0) scene.threads = threads;
   nlohmann::json summary;
   summary["bodies"] = scene.world.bodies().size();
   summary["pebbles"] = scene.world.pebbles().size();
@@ -114,6 +118,10 @@ int cmd_scene(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+std::unique_ptr<Command> make_scene(CLI::App& app) {
+  return std::make_unique<SceneCommand>(app);
 }
 
 }  // namespace boxdem::cli

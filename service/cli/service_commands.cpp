@@ -1,7 +1,5 @@
-// `boxdem serve` and `boxdem worker` (see service_commands.hpp): argument parsing, signal
-// handling and wiring of the store, the API server, the worker and the real solver.
-#include "service/cli/service_commands.hpp"
-
+// `boxdem serve` (the HTTP job service) and `boxdem worker` (runs queued jobs): their options,
+// signal handling and wiring of the store, the API server, the worker and the real solver.
 #include <fcntl.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -13,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -22,6 +21,7 @@
 #include <vector>
 
 #include "service/api/server.hpp"
+#include "service/cli/commands.hpp"
 #include "service/data_dir.hpp"
 #include "service/executor/executor.hpp"
 #include "service/store/store.hpp"
@@ -52,80 +52,13 @@ void install_signal_handlers() {
   std::signal(SIGPIPE, SIG_IGN);  // a client hanging up must not kill the server
 }
 
-struct Args {
-  std::map<std::string, std::string> values;
-  std::map<std::string, bool> flags;
-};
-
-// Parses "--name value" pairs and bare "--flag"s; returns an error message or "".
-std::string parse_args(int argc, char** argv, const std::map<std::string, bool>& known, Args& out) {
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    auto it = known.find(a);
-    if (it == known.end()) return "unknown option " + a;
-    if (!it->second) {
-      out.flags[a] = true;
-      continue;
-    }
-    if (i + 1 >= argc) return a + " needs a value";
-    out.values[a] = argv[++i];
-  }
-  return "";
-}
-
-bool parse_number(const std::string& text, double& out) {
-  try {
-    size_t used = 0;
-    out = std::stod(text, &used);
-    return used == text.size();
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
-std::string value_or(const Args& a, const std::string& k, const std::string& d) {
-  auto it = a.values.find(k);
-  return it == a.values.end() ? d : it->second;
-}
-
 int usage_error(const std::string& command, const std::string& message) {
   std::cerr << "boxdem " << command << ": " << message << "\n";
   return 2;
 }
 
-// A numeric option with its lower bound.
-struct NumberOption {
-  const char* name;
-  double* target;
-  double min;
-};
-
-// Sets each given option's target; returns an error message or "".
-std::string parse_numbers(Args& args, std::initializer_list<NumberOption> options) {
-  for (const NumberOption& o : options) {
-    if (!args.values.count(o.name)) continue;
-    double number = 0;
-    if (!parse_number(args.values[o.name], number) || number < o.min) {
-      return std::string(o.name) + " must be a number >= " + std::to_string(o.min);
-    }
-    *o.target = number;
-  }
-  return "";
-}
-
 // The first line of a token file, without trailing white space; nullopt if unreadable or empty.
-// A token others can read is no secret: say so (it still works, so that a shared test setup
-// keeps running), naming the fix.
-void warn_if_readable_by_others(const std::string& path) {
-  std::error_code ec;
-  const auto perms = std::filesystem::status(path, ec).permissions();
-  if (ec || (perms & std::filesystem::perms::others_read) == std::filesystem::perms::none) return;
-  std::cerr << "boxdem: warning: the token file " << path
-            << " is readable by every user of this machine; chmod 600 it\n";
-}
-
 std::optional<std::string> read_token(const std::string& path) {
-  warn_if_readable_by_others(path);
   std::ifstream in(path);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -206,86 +139,103 @@ void run_executor(service::Executor& executor, double poll_s, const std::atomic<
 
 // `boxdem worker --one JOB --attempt A --server URL --token-file F --data DIR`: one dispatched
 // attempt, reported through the server's internal API (the Slurm batch script's command).
-int worker_one(Args& args) {
-  service::RemoteAttemptConfig config;
-  config.job_id = args.values["--one"];
-  config.attempt_id = value_or(args, "--attempt", "");
-  config.server_url = value_or(args, "--server", "");
+int worker_one(service::RemoteAttemptConfig config, const std::string& token_file) {
   if (!service::is_valid_id(config.job_id, "job") ||
       !service::is_valid_id(config.attempt_id, "att")) {
     return usage_error("worker", "--one needs a job id and --attempt an attempt id");
   }
   if (config.server_url.empty()) return usage_error("worker", "--one needs --server URL");
-  const auto token = read_token(value_or(args, "--token-file", ""));
+  const auto token = read_token(token_file);
   if (!token) return usage_error("worker", "--one needs a readable --token-file");
   config.token = *token;
-  config.data_dir = value_or(args, "--data", "boxdem-data");
-  double threads = 0;
-  const std::string bad_number = parse_numbers(args, {{"--threads", &threads, 0}});
-  if (!bad_number.empty()) return usage_error("worker", bad_number);
-  config.threads = static_cast<int>(threads);
   config.shutdown = &g_shutdown_requested;
   install_signal_handlers();
   auto runner = service::make_solver_runner();
   return service::run_remote_attempt(config, *runner);
 }
 
-}  // namespace
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
-int cmd_serve(int argc, char** argv) {
-  Args args;
-  const std::string err = parse_args(argc, argv,
-                                     {{"--port", true},
-                                      {"--data", true},
-                                      {"--db", true},
-                                      {"--bind", true},
-                                      {"--token-file", true},
-                                      {"--http-threads", true},
-                                      {"--max-body-bytes", true},
-                                      {"--executor", true},
-                                      {"--advertise-url", true},
-                                      {"--worker-token-file", true},
-                                      {"--slurm-max-jobs", true},
-                                      {"--slurm-poll-s", true},
-                                      {"--sbatch-args", true},
-                                      {"--batch-template", true},
-                                      {"--boxdem-path", true},
-                                      {"--remote-lease-s", true},
-                                      {"--remote-checkpoint-interval-s", true},
-                                      {"--allow-host", true},
-                                      {"--shape-folder", true},
-                                      {"--max-shape-bytes", true},
-                                      {"--max-shape-triangles", true},
-                                      {"--max-shape-store-bytes", true},
-                                      {"--max-queued-jobs", true},
-                                      {"--max-job-cost", true},
-                                      {"--header-timeout-s", true},
-                                      {"--body-timeout-s", true},
-                                      {"--listen-backlog", true},
-                                      {"--max-waiting-connections", true}},
-                                     args);
-  if (!err.empty()) return usage_error("serve", err);
+class ServeCommand : public Command {
+ public:
+  explicit ServeCommand(CLI::App& app) : Command(app) {
+    app.footer(
+        "Prints \"boxdem serve: listening on http://ADDR:PORT\" once bound; SIGTERM or Ctrl-C\n"
+        "stops it. A --bind that is not loopback requires --token-file. See service/README.md.");
+    args_.integer("--port", config.port, 0, 65535, "TCP port; 0: any free port");
+    args_.text("--data", data_dir, "the data folder (jobs, results, beds, shapes)", data_dir);
+    args_.text("--db", db, "the SQLite database", "DATA/boxdem.db");
+    args_.text("--bind", config.bind_address, "the address to listen on", config.bind_address);
+    args_.text("--token-file", token_file,
+               "a file whose first line is the bearer token every request but /v1/health needs");
+    args_.integer("--http-threads", config.http_threads, 1, 1024, "request-processing threads");
+    args_.integer("--max-body-bytes", config.max_body_bytes, 1024, kMaxInt,
+                  "the largest request body");
+    args_.text("--allow-host", allow_host,
+               "Host header names answered besides localhost, comma-separated");
+    args_.text("--shape-folder", shape_folder,
+               "operator shape folders, NAME=DIR[,NAME=DIR...] (\"NAME:STONE\" in a spec)");
+    args_.integer("--max-shape-bytes", config.shapes.max_bytes, 84, 64 << 20,
+                  "the largest uploaded STL file");
+    args_.integer("--max-shape-triangles", config.shapes.max_triangles, 4, kMaxInt,
+                  "the most triangles of an uploaded mesh");
+    args_.integer("--max-shape-store-bytes", config.shapes.max_store_bytes, 0, kMaxInt,
+                  "all uploaded shapes together");
+    args_.integer("--max-queued-jobs", config.quotas.max_queued_jobs, 1, kMaxInt,
+                  "jobs queued at once; 429 beyond");
+    args_.number("--max-job-cost", config.quotas.max_job_cost, 1, kInf,
+                 "a job's largest cost in clump-cycles; 422 beyond");
+    // At least 5 s: slow honest clients must still get their request in.
+    args_.number("--header-timeout-s", config.front.header_timeout_s, 5, kInf,
+                 "seconds to receive a request's head");
+    args_.number("--body-timeout-s", config.front.body_timeout_s, 5, kInf,
+                 "seconds to receive a request's body");
+    args_.integer("--listen-backlog", config.front.backlog, 1, 65535, "listen(2)'s backlog");
+    args_.integer("--max-waiting-connections", config.front.max_waiting_connections, 16, kMaxInt,
+                  "connections held while their request arrives");
+    args_.text("--executor", executor_name, "where jobs run: local (boxdem worker) or slurm",
+               executor_name);
+    args_.text("--advertise-url", advertise_url, "slurm: the URL batch jobs reach the server at",
+               "http://HOST:PORT");
+    args_.text("--worker-token-file", worker_token_file,
+               "slurm: the batch jobs' token (made if missing)", "DATA/worker.token");
+    args_.integer("--slurm-max-jobs", batch.max_in_flight, 1, kMaxInt,
+                  "slurm: batch jobs submitted and not yet gone");
+    args_.number("--slurm-poll-s", poll_s, 0.05, kInf, "slurm: seconds between squeue polls");
+    args_.text("--sbatch-args", sbatch_args, "slurm: extra sbatch arguments, space-separated");
+    args_.text("--batch-template", batch_template, "slurm: the batch script's template",
+               "deploy/slurm/boxdem-attempt.sbatch, compiled in");
+    args_.text("--boxdem-path", boxdem_path, "slurm: the boxdem binary batch jobs run",
+               "this binary");
+    args_.number("--remote-lease-s", config.remote_attempts.lease_s, 1, kInf,
+                 "slurm: a batch job's lease");
+    args_.number("--remote-checkpoint-interval-s", config.remote_attempts.checkpoint_interval_s, 0,
+                 kInf, "slurm: simulated seconds between a batch job's checkpoints");
+  }
+
+  std::vector<std::string> errors() const override {
+    std::vector<std::string> e = args_.errors();
+    if (executor_name != "local" && executor_name != "slurm") {
+      e.push_back("--executor: '" + executor_name + "' is neither local nor slurm");
+    }
+    return e;
+  }
+
+  int run() override;
+
+ private:
+  static constexpr long long kMaxInt = std::numeric_limits<long long>::max();
   service::api::ServerConfig config;
-  config.bind_address = value_or(args, "--bind", "127.0.0.1");
-  double number = 0;
-  if (!parse_number(value_or(args, "--port", "8080"), number) || number < 0 || number > 65535) {
-    return usage_error("serve", "--port must be 0-65535");
-  }
-  config.port = static_cast<int>(number);
-  if (args.values.count("--http-threads")) {
-    if (!parse_number(args.values["--http-threads"], number) || number < 1 || number > 1024) {
-      return usage_error("serve", "--http-threads must be 1-1024");
-    }
-    config.http_threads = static_cast<int>(number);
-  }
-  if (args.values.count("--max-body-bytes")) {
-    if (!parse_number(args.values["--max-body-bytes"], number) || number < 1024) {
-      return usage_error("serve", "--max-body-bytes must be at least 1024");
-    }
-    config.max_body_bytes = static_cast<size_t>(number);
-  }
-  if (args.values.count("--token-file")) {
-    config.bearer_token = read_token(args.values["--token-file"]);
+  service::BatchExecutorConfig batch;
+  std::string data_dir = "boxdem-data", db, token_file, allow_host, shape_folder;
+  std::string executor_name = "local", advertise_url, worker_token_file, sbatch_args;
+  std::string batch_template, boxdem_path;
+  double poll_s = 2;
+};
+
+int ServeCommand::run() {
+  if (app().count("--token-file")) {
+    config.bearer_token = read_token(token_file);
     if (!config.bearer_token) return usage_error("serve", "cannot read a token from --token-file");
   }
   // Decided on the address the name resolves to, which is the one bound: "127.evil.example"
@@ -300,8 +250,8 @@ int cmd_serve(int argc, char** argv) {
                                     config.listen_address->numeric +
                                     ", not loopback) requires --token-file with a bearer token");
   }
-  config.allowed_hosts = split_list(value_or(args, "--allow-host", ""));
-  for (const auto& folder : split_list(value_or(args, "--shape-folder", ""))) {
+  config.allowed_hosts = split_list(allow_host);
+  for (const auto& folder : split_list(shape_folder)) {
     const auto eq = folder.find('=');
     const std::string name = folder.substr(0, eq);
     const bool name_ok =
@@ -316,77 +266,36 @@ int cmd_serve(int argc, char** argv) {
     }
     config.shape_folders[name] = std::filesystem::absolute(folder.substr(eq + 1));
   }
-  {
-    double shape_bytes = static_cast<double>(config.shapes.max_bytes);
-    double shape_triangles = static_cast<double>(config.shapes.max_triangles);
-    double store_bytes = static_cast<double>(config.shapes.max_store_bytes);
-    double queued = static_cast<double>(config.quotas.max_queued_jobs);
-    double backlog = config.front.backlog;
-    double waiting = static_cast<double>(config.front.max_waiting_connections);
-    const std::string bad =
-        parse_numbers(args, {{"--max-shape-bytes", &shape_bytes, 84},
-                             {"--max-shape-triangles", &shape_triangles, 4},
-                             {"--max-shape-store-bytes", &store_bytes, 0},
-                             {"--max-queued-jobs", &queued, 1},
-                             {"--max-job-cost", &config.quotas.max_job_cost, 1},
-                             // At least 5 s: slow honest clients must still get their request in.
-                             {"--header-timeout-s", &config.front.header_timeout_s, 5},
-                             {"--body-timeout-s", &config.front.body_timeout_s, 5},
-                             {"--listen-backlog", &backlog, 1},
-                             {"--max-waiting-connections", &waiting, 16}});
-    if (!bad.empty()) return usage_error("serve", bad);
-    if (shape_bytes > (64 << 20))
-      return usage_error("serve", "--max-shape-bytes must be <= 64 MiB");
-    config.shapes.max_bytes = static_cast<size_t>(shape_bytes);
-    config.shapes.max_triangles = static_cast<size_t>(shape_triangles);
-    config.shapes.max_store_bytes = static_cast<size_t>(store_bytes);
-    config.quotas.max_queued_jobs = static_cast<int64_t>(queued);
-    config.front.backlog = static_cast<int>(std::min(backlog, 65535.0));
-    config.front.max_waiting_connections = static_cast<size_t>(waiting);
-  }
   raise_descriptor_limit();
-  const service::DataDir data(value_or(args, "--data", "boxdem-data"));
+  const service::DataDir data(data_dir);
   config.data_dir = data.root();
   config.sample_key = [](const nlohmann::json& spec) { return boxdem::sample_key(spec); };
-  const std::string executor_name = value_or(args, "--executor", "local");
-  if (executor_name != "local" && executor_name != "slurm") {
-    return usage_error("serve", "--executor must be local or slurm");
-  }
-  service::BatchExecutorConfig batch;
-  double poll_s = 2;
-  double max_jobs = batch.max_in_flight;
-  const std::string bad_number = parse_numbers(
-      args, {{"--slurm-max-jobs", &max_jobs, 1},
-             {"--slurm-poll-s", &poll_s, 0.05},
-             {"--remote-lease-s", &config.remote_attempts.lease_s, 1},
-             {"--remote-checkpoint-interval-s", &config.remote_attempts.checkpoint_interval_s, 0}});
-  if (!bad_number.empty()) return usage_error("serve", bad_number);
-  batch.max_in_flight = static_cast<int>(max_jobs);
   config.remote_attempts.heartbeat_s = std::min(2.0, config.remote_attempts.lease_s / 5);
   if (executor_name == "slurm") {
-    batch.token_file =
-        value_or(args, "--worker-token-file", (data.root() / "worker.token").string());
+    batch.token_file = worker_token_file.empty() ? data.root() / "worker.token"
+                                                 : std::filesystem::path(worker_token_file);
     config.worker_token = worker_token(batch.token_file);
     if (!config.worker_token) {
       return usage_error("serve",
                          "cannot read or create the worker token " + batch.token_file.string());
     }
     batch.script_template = service::default_batch_template();
-    if (args.values.count("--batch-template")) {
-      std::ifstream in(args.values["--batch-template"]);
+    if (app().count("--batch-template")) {
+      std::ifstream in(batch_template);
       std::stringstream ss;
       ss << in.rdbuf();
       if (!in) return usage_error("serve", "cannot read --batch-template");
       batch.script_template = ss.str();
     }
     std::error_code ec;
-    batch.boxdem_binary = value_or(args, "--boxdem-path",
-                                   std::filesystem::read_symlink("/proc/self/exe", ec).string());
+    batch.boxdem_binary = boxdem_path.empty()
+                              ? std::filesystem::read_symlink("/proc/self/exe", ec).string()
+                              : boxdem_path;
   }
   install_signal_handlers();
   try {
     data.create();
-    service::Store store({value_or(args, "--db", data.default_db().string())});
+    service::Store store({db.empty() ? data.default_db().string() : db});
     service::api::Server server(config, store);
     const int port = server.bind();
     std::cout << "boxdem serve: listening on http://" << config.bind_address << ":" << port
@@ -398,9 +307,9 @@ int cmd_serve(int argc, char** argv) {
       const bool wildcard = config.bind_address == "0.0.0.0" || config.bind_address == "::";
       const std::string host = wildcard ? service::host_name() : config.bind_address;
       batch.server_url =
-          value_or(args, "--advertise-url", "http://" + host + ":" + std::to_string(port));
+          advertise_url.empty() ? "http://" + host + ":" + std::to_string(port) : advertise_url;
       slurm = std::make_unique<service::SlurmCommands>(
-          service::SlurmOptions{split_words(value_or(args, "--sbatch-args", "")), 30});
+          service::SlurmOptions{split_words(sbatch_args), 30});
       executor = std::make_unique<service::BatchExecutor>(
           batch, store, data, *slurm,
           [](const std::string& line) { std::cerr << "boxdem serve: " << line << std::endl; });
@@ -426,44 +335,66 @@ int cmd_serve(int argc, char** argv) {
   return 0;
 }
 
-int cmd_worker(int argc, char** argv) {
-  Args args;
-  const std::string err = parse_args(argc, argv,
-                                     {{"--data", true},
-                                      {"--db", true},
-                                      {"--threads", true},
-                                      {"--lease-s", true},
-                                      {"--heartbeat-s", true},
-                                      {"--checkpoint-interval-s", true},
-                                      {"--exit-when-idle", false},
-                                      {"--one", true},
-                                      {"--attempt", true},
-                                      {"--server", true},
-                                      {"--token-file", true}},
-                                     args);
-  if (!err.empty()) return usage_error("worker", err);
-  if (args.values.count("--one")) return worker_one(args);
-  service::WorkerConfig config;
-  const service::DataDir data(value_or(args, "--data", "boxdem-data"));
-  config.data_dir = data.root();
-  double threads = 0;
-  const std::string bad_number =
-      parse_numbers(args, {{"--threads", &threads, 0},
-                           {"--lease-s", &config.lease_s, 0.5},
-                           {"--heartbeat-s", &config.heartbeat_s, 0.05},
-                           {"--checkpoint-interval-s", &config.checkpoint_interval_s, 0}});
-  if (!bad_number.empty()) return usage_error("worker", bad_number);
-  config.threads = static_cast<int>(threads);
-  if (!args.values.count("--heartbeat-s")) config.heartbeat_s = std::min(2.0, config.lease_s / 5);
-  if (config.heartbeat_s * 2 > config.lease_s) {
-    return usage_error("worker", "--heartbeat-s must be at most half of --lease-s");
+class WorkerCommand : public Command {
+ public:
+  explicit WorkerCommand(CLI::App& app) : Command(app) {
+    app.footer(
+        "Runs queued jobs from the database until SIGTERM or Ctrl-C (the running attempt is\n"
+        "checkpointed and requeued). With --one it runs one attempt dispatched by `boxdem serve\n"
+        "--executor slurm` and reports it over HTTP (the batch script's command).");
+    args_.text("--data", data_dir, "the data folder, shared with boxdem serve", data_dir);
+    args_.text("--db", db, "the SQLite database", "DATA/boxdem.db");
+    args_.threads(config.threads,
+                  "the cores / live workers (--one: $SLURM_CPUS_PER_TASK, else the cores)");
+    args_.number("--lease-s", config.lease_s, 0.5, kInf,
+                 "a lease not renewed for this long is taken back");
+    args_
+        .number("--heartbeat-s", config.heartbeat_s, 0.05, kInf,
+                "seconds between lease renewals; at most half of --lease-s")
+        ->default_str("min(2, lease / 5)");
+    args_.number("--checkpoint-interval-s", config.checkpoint_interval_s, 0, kInf,
+                 "simulated seconds between checkpoints");
+    args_.flag("--exit-when-idle", config.exit_when_idle, "exit once the queue is empty");
+    args_.text("--one", remote.job_id, "--one: the job id of the attempt to run");
+    args_.text("--attempt", remote.attempt_id, "--one: the attempt id");
+    args_.text("--server", remote.server_url, "--one: the server's URL");
+    args_.text("--token-file", token_file, "--one: the file holding the worker token");
   }
-  config.exit_when_idle = args.flags.count("--exit-when-idle") > 0;
+
+  std::vector<std::string> errors() const override {
+    std::vector<std::string> e = args_.errors();
+    if (e.empty() && !app().count("--one")) {
+      const double heartbeat =
+          app().count("--heartbeat-s") ? config.heartbeat_s : std::min(2.0, config.lease_s / 5);
+      if (heartbeat * 2 > config.lease_s) {
+        e.push_back("--heartbeat-s must be at most half of --lease-s");
+      }
+    }
+    return e;
+  }
+
+  int run() override;
+
+ private:
+  service::WorkerConfig config;
+  service::RemoteAttemptConfig remote;
+  std::string data_dir = "boxdem-data", db, token_file;
+};
+
+int WorkerCommand::run() {
+  if (app().count("--one")) {
+    remote.data_dir = data_dir;
+    remote.threads = config.threads;
+    return worker_one(remote, token_file);
+  }
+  const service::DataDir data(data_dir);
+  config.data_dir = data.root();
+  if (!app().count("--heartbeat-s")) config.heartbeat_s = std::min(2.0, config.lease_s / 5);
   config.shutdown = &g_shutdown_requested;
   install_signal_handlers();
   try {
     data.create();
-    service::Store store({value_or(args, "--db", data.default_db().string())});
+    service::Store store({db.empty() ? data.default_db().string() : db});
     auto runner = service::make_solver_runner();
     service::Worker worker(config, store, *runner);
     return worker.run();
@@ -471,6 +402,16 @@ int cmd_worker(int argc, char** argv) {
     std::cerr << "boxdem worker: " << e.what() << "\n";
     return 1;
   }
+}
+
+}  // namespace
+
+std::unique_ptr<Command> make_serve(CLI::App& app) {
+  return std::make_unique<ServeCommand>(app);
+}
+
+std::unique_ptr<Command> make_worker(CLI::App& app) {
+  return std::make_unique<WorkerCommand>(app);
 }
 
 }  // namespace boxdem::cli

@@ -7,10 +7,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "service/cli/commands.hpp"
+#include "service/cli/spec_check.hpp"
 #include "solver/core/error.hpp"
 #include "solver/run.hpp"
 
@@ -24,17 +27,6 @@ std::atomic<bool> g_stop_requested{false};
 
 extern "C" void on_stop_signal(int) {
   g_stop_requested.store(true);
-}
-
-void run_usage(std::ostream& os) {
-  os << "usage: boxdem run SPEC.json -o OUT.h5 [--checkpoint FILE] [--resume] [--threads N]\n"
-        "                [--sample SAMPLE.h5] [--pad-cache DIR|none] [--quiet]\n"
-        "Runs a box test. Progress (phase, cycle, percent, ETA) goes to stderr, the summary JSON\n"
-        "to stdout. SIGTERM or Ctrl-C writes a checkpoint (default OUT.h5.ckpt) and exits 3;\n"
-        "--resume continues from it with bit-identical results.\n"
-        "--pad-cache: where a pad given by its bedding modulus keeps its calibration (default\n"
-        "$XDG_CACHE_HOME/boxdem/pad-calibration, else ~/.cache/boxdem/pad-calibration; none: "
-        "off).\n";
 }
 
 bool read_json_file(const std::string& path, nlohmann::json& out) {
@@ -59,56 +51,40 @@ std::string format_eta(double s) {
   return buf;
 }
 
-}  // namespace
+class RunCommand : public Command {
+ public:
+  explicit RunCommand(CLI::App& app) : Command(app) {
+    app.footer(
+        "Progress (phase, cycle, percent, ETA) goes to stderr, the summary JSON to stdout.\n"
+        "SIGTERM or Ctrl-C writes a checkpoint and exits 3; --resume continues from it with\n"
+        "bit-identical results. Exit codes: 0 done, 1 the run failed, 2 bad arguments or spec\n"
+        "(every schema violation is listed with its JSON pointer), 3 stopped, 4 cancelled.");
+    args_.require(args_.text("SPEC", spec_path, "the job spec (schemas/job-spec.schema.json)"),
+                  "SPEC");
+    args_.require(args_.text("-o,--output", out_path, "the results file to write"), "-o OUT.h5");
+    args_.text("--checkpoint", checkpoint, "the checkpoint file", "OUT.h5.ckpt");
+    args_.flag("--resume", resume, "continue from the checkpoint");
+    args_.threads(threads, "as OMP_NUM_THREADS, else all cores");
+    args_.text("--sample", sample, "start from this prepared bed (boxdem prepare)");
+    args_.text("--pad-cache", pad_cache,
+               "where a pad given by its bedding modulus keeps its calibration; none: off",
+               "$XDG_CACHE_HOME/boxdem/pad-calibration, else ~/.cache/boxdem/pad-calibration");
+    args_.flag("--quiet", quiet, "no progress on stderr");
+  }
 
-int cmd_run(int argc, char** argv) {
+  int run() override;
+
+ private:
   std::string spec_path, out_path, checkpoint, sample, pad_cache;
-  bool pad_cache_given = false;
   bool resume = false, quiet = false;
   int threads = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string& dst) {
-      if (i + 1 >= argc) return false;
-      dst = argv[++i];
-      return true;
-    };
-    std::string v;
-    if (a == "-h" || a == "--help") {
-      run_usage(std::cout);
-      return 0;
-    } else if (a == "-o" || a == "--output") {
-      if (!value(out_path)) return run_usage(std::cerr), 2;
-    } else if (a == "--checkpoint") {
-      if (!value(checkpoint)) return run_usage(std::cerr), 2;
-    } else if (a == "--sample") {
-      if (!value(sample)) return run_usage(std::cerr), 2;
-    } else if (a == "--pad-cache") {
-      if (!value(pad_cache)) return run_usage(std::cerr), 2;
-      pad_cache_given = true;
-    } else if (a == "--threads") {
-      if (!value(v)) return run_usage(std::cerr), 2;
-      threads = std::atoi(v.c_str());
-      if (threads < 1) {
-        std::cerr << "boxdem: --threads must be at least 1\n";
-        return 2;
-      }
-    } else if (a == "--resume") {
-      resume = true;
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else if (!a.empty() && a[0] == '-') {
-      std::cerr << "boxdem: unknown option " << a << "\n";
-      return run_usage(std::cerr), 2;
-    } else if (spec_path.empty()) {
-      spec_path = a;
-    } else {
-      return run_usage(std::cerr), 2;
-    }
-  }
-  if (spec_path.empty() || out_path.empty()) return run_usage(std::cerr), 2;
+};
+
+int RunCommand::run() {
+  const bool pad_cache_given = app().count("--pad-cache") > 0;
   nlohmann::json spec;
   if (!read_json_file(spec_path, spec)) return 2;
+  if (report_schema_violations(spec, "job-spec.schema.json", "boxdem run", spec_path)) return 2;
   if (checkpoint.empty()) checkpoint = out_path + ".ckpt";
 
   std::signal(SIGTERM, on_stop_signal);
@@ -165,6 +141,12 @@ int cmd_run(int argc, char** argv) {
     std::cerr << "\nboxdem: " << e.what() << "\n";
     return 1;
   }
+}
+
+}  // namespace
+
+std::unique_ptr<Command> make_run(CLI::App& app) {
+  return std::make_unique<RunCommand>(app);
 }
 
 }  // namespace boxdem::cli
