@@ -9,6 +9,7 @@
 
 #include "service/cli/args.hpp"
 #include "service/cli/commands.hpp"
+#include "service/cli/log.hpp"
 #include "solver/core/version.hpp"
 
 namespace {
@@ -35,8 +36,9 @@ constexpr Entry kCommands[] = {
 };
 
 int usage_errors(const std::string& who, const std::vector<std::string>& errors) {
-  for (const std::string& e : errors) std::cerr << who << ": " << e << "\n";
-  std::cerr << "(" << who << " --help lists the options)\n";
+  const boxdem::cli::Log log(who);
+  for (const std::string& e : errors) log.error(e);
+  log.info(who, " --help lists the options");
   return 2;
 }
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "service/cli/commands.hpp"
+#include "service/cli/log.hpp"
 #include "service/cli/read_input.hpp"
 #include "service/cli/spec_check.hpp"
 #include "solver/core/error.hpp"
@@ -52,23 +53,23 @@ class PadTestCommand : public Command {
 };
 
 int PadTestCommand::run() {
+  const Log log("boxdem pad-test");
   nlohmann::json given;
   scenario::PadTestRequest request;
   try {
     given = nlohmann::json::parse(read_all(spec_path));
-    if (report_schema_violations(given, "pad-test.schema.json", "boxdem pad-test", spec_path)) {
+    if (report_schema_violations(given, "pad-test.schema.json", log, spec_path)) {
       return 2;
     }
     request = scenario::pad_test_request_from_json(given);
   } catch (const SpecError& e) {
-    std::cerr << "boxdem pad-test: " << spec_path << ": "
-              << (e.pointer().empty() ? "/" : e.pointer()) << ": " << e.detail() << "\n";
+    log.error(spec_path, ": ", e.pointer().empty() ? "/" : e.pointer(), ": ", e.detail());
     return 2;
   } catch (const nlohmann::json::exception& e) {
-    std::cerr << "boxdem pad-test: " << spec_path << ": not valid JSON: " << e.what() << "\n";
+    log.error(spec_path, ": not valid JSON: ", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "boxdem pad-test: " << e.what() << "\n";
+    log.error(e.what());
     return 2;
   }
 
@@ -97,11 +98,10 @@ int PadTestCommand::run() {
     if (!out_path.empty()) scenario::write_pad_test_h5(out_path, given, result, out);
     std::cout << out.dump(2) << "\n";
   } catch (const SpecError& e) {
-    std::cerr << "boxdem pad-test: " << spec_path << ": "
-              << (e.pointer().empty() ? "/" : e.pointer()) << ": " << e.detail() << "\n";
+    log.error(spec_path, ": ", e.pointer().empty() ? "/" : e.pointer(), ": ", e.detail());
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "boxdem pad-test: " << e.what() << "\n";
+    log.error(e.what());
     return 1;
   }
   return 0;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "service/cli/commands.hpp"
+#include "service/cli/log.hpp"
 #include "service/cli/read_input.hpp"
 #include "service/cli/spec_check.hpp"
 #include "solver/core/error.hpp"
@@ -103,21 +104,22 @@ class PrepareCommand : public Command {
 int PrepareCommand::run() {
   if (checkpoint.empty()) checkpoint = out_path + ".ckpt";
 
+  const Log log("boxdem prepare");
   spec::JobSpec spec;
   try {
     const nlohmann::json given = nlohmann::json::parse(read_all(spec_path));
-    if (report_schema_violations(given, "job-spec.schema.json", "boxdem prepare", spec_path)) {
+    if (report_schema_violations(given, "job-spec.schema.json", log, spec_path)) {
       return 2;
     }
     spec = spec::parse_job_spec(given);
   } catch (const SpecError& e) {
-    std::cerr << "boxdem prepare: " << spec_path << ": " << e.what() << "\n";
+    log.error(spec_path, ": ", e.what());
     return 2;
   } catch (const nlohmann::json::parse_error& e) {
-    std::cerr << "boxdem prepare: " << spec_path << ": not JSON: " << e.what() << "\n";
+    log.error(spec_path, ": not JSON: ", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "boxdem prepare: " << e.what() << "\n";
+    log.error(e.what());
     return 2;
   }
   if (threads > 0) omp_set_num_threads(threads);
@@ -156,26 +158,23 @@ int PrepareCommand::run() {
     // Without --resume an earlier preparation's checkpoint is not written over: it may hold
     // half an hour of a paper bed.
     if (!resume && std::filesystem::exists(checkpoint)) {
-      std::cerr << "boxdem prepare: " << checkpoint
-                << " exists; continue it with --resume, or remove it to prepare afresh\n";
+      log.error(checkpoint, " exists; continue it with --resume, or remove it to prepare afresh");
       return 2;
     }
     if (scenario::keep_prepare_checkpoints(control, checkpoint, kCheckpointInterval_s, resume)) {
       const scenario::PrepareCheckpointInfo at =
           scenario::describe_prepare_checkpoint(control.resume_state);
-      std::cerr << "boxdem prepare: resuming from " << checkpoint << " (" << at.phase << ", "
-                << at.phase_time_s << " s simulated into it)\n";
+      log.info("resuming from ", checkpoint, " (", at.phase, ", ", at.phase_time_s,
+               " s simulated into it)");
     } else if (resume) {
-      std::cerr << "boxdem prepare: no preparation checkpoint in " << checkpoint
-                << "; preparing from the start\n";
+      log.info("no preparation checkpoint in ", checkpoint, "; preparing from the start");
     }
     const scenario::PreparedBed bed = spec::prepare_spec_bed(spec, control);
     if (!bed.completed) {
       if (std::filesystem::exists(checkpoint)) {
-        std::cerr << "boxdem prepare: interrupted; checkpoint in " << checkpoint
-                  << " (resume with --resume)\n";
+        log.info("interrupted; checkpoint in ", checkpoint, " (resume with --resume)");
       } else {
-        std::cerr << "boxdem prepare: interrupted while creating particles; no checkpoint\n";
+        log.info("interrupted while creating particles; no checkpoint");
       }
       return 3;
     }
@@ -189,17 +188,16 @@ int PrepareCommand::run() {
     // brings the stones down before compaction), and the phases that matter can be told apart.
     for (const auto& p : bed.stats.phases) {
       if (p.equilibrium_reached) continue;
-      std::cerr << "boxdem prepare: warning: " << p.name << " ended at its time cap ("
-                << p.sim_time_s << " s) with mean force ratio " << p.mean_force_ratio
-                << " and mean speed " << p.mean_speed_m_per_s << " m/s (criterion "
-                << p.criterion.max_mean_force_ratio << " and " << p.criterion.max_mean_speed_m_per_s
-                << " m/s; see statistics.phases)\n";
+      log.warning(p.name, " ended at its time cap (", p.sim_time_s, " s) with mean force ratio ",
+                  p.mean_force_ratio, " and mean speed ", p.mean_speed_m_per_s, " m/s (criterion ",
+                  p.criterion.max_mean_force_ratio, " and ", p.criterion.max_mean_speed_m_per_s,
+                  " m/s; see statistics.phases)");
     }
   } catch (const SpecError& e) {
-    std::cerr << "boxdem prepare: " << spec_path << ": " << e.what() << "\n";
+    log.error(spec_path, ": ", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "boxdem prepare: " << e.what() << "\n";
+    log.error(e.what());
     return 1;
   }
   return 0;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "service/cli/commands.hpp"
+#include "service/cli/log.hpp"
 #include "service/cli/read_input.hpp"
 #include "service/report/cycle_table.hpp"
 #include "service/report/result_figures.hpp"
@@ -89,7 +90,7 @@ int SummaryCommand::run() {
     }
     return 0;
   } catch (const std::exception& e) {
-    std::cerr << "boxdem: cannot read a summary from " << file << ": " << e.what() << "\n";
+    Log("boxdem summary").error("cannot read a summary from ", file, ": ", e.what());
     return 1;
   }
 }
@@ -128,19 +129,20 @@ class PlotCommand : public Command {
 };
 
 int PlotCommand::run() {
+  const Log log("boxdem plot");
   std::vector<report::RunData> runs;
   for (std::size_t i = 0; i < files.size(); ++i) {
     try {
       runs.push_back(report::read_run(files[i], labels.empty() ? "" : labels[i]));
     } catch (const std::exception& e) {
-      std::cerr << "boxdem plot: cannot read " << files[i] << ": " << e.what() << "\n";
+      log.error("cannot read ", files[i], ": ", e.what());
       return 1;
     }
   }
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) {
-    std::cerr << "boxdem plot: cannot create " << out_dir << ": " << ec.message() << "\n";
+    log.error("cannot create ", out_dir, ": ", ec.message());
     return 1;
   }
   const std::vector<report::Figure> figs = report::run_figures(runs);
@@ -166,9 +168,9 @@ int PlotCommand::run() {
   index += "</body></html>\n";
   std::ofstream(std::filesystem::path(out_dir) / "index.html", std::ios::binary) << index;
   if (png_failed > 0) {
-    std::cerr << "boxdem plot: " << png_failed
-              << " PNG(s) not written: rsvg-convert failed or is missing (apt-get install "
-                 "librsvg2-bin); the SVGs are complete\n";
+    log.error(png_failed,
+              " PNG(s) not written: rsvg-convert failed or is missing (apt-get install "
+              "librsvg2-bin); the SVGs are complete");
     return 1;
   }
   return 0;

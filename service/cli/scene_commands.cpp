@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "service/cli/commands.hpp"
+#include "service/cli/log.hpp"
 #include "service/cli/spec_check.hpp"
 #include "solver/core/error.hpp"
 #include "solver/scenario/scene.hpp"
@@ -20,7 +21,7 @@ namespace {
 
 // Every schema violation of the scene file, listed; false when the file is valid, or cannot be
 // read as JSON (load_scene_file says so).
-bool scene_has_violations(const std::string& path) {
+bool scene_has_violations(const std::string& path, const Log& log) {
   std::ifstream in(path);
   nlohmann::json j;
   try {
@@ -28,7 +29,7 @@ bool scene_has_violations(const std::string& path) {
   } catch (const nlohmann::json::exception&) {
     return false;
   }
-  return report_schema_violations(j, "scene.schema.json", "boxdem scene", path);
+  return report_schema_violations(j, "scene.schema.json", log, path);
 }
 
 constexpr const char* kFooter =
@@ -60,15 +61,16 @@ class SceneCommand : public Command {
 }  // namespace
 
 int SceneCommand::run() {
-  if (scene_has_violations(path)) return 2;
+  const Log log("boxdem scene");
+  if (scene_has_violations(path, log)) return 2;
   scenario::Scene scene;
   try {
     scene = scenario::load_scene_file(path);
   } catch (const SpecError& e) {
-    std::cerr << "boxdem scene: invalid scene: " << e.what() << "\n";
+    log.error("invalid scene: ", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "boxdem scene: " << e.what() << "\n";
+    log.error(e.what());
     return 2;
   }
   if (!out.empty()) {
@@ -114,7 +116,7 @@ int SceneCommand::run() {
                              {"balance", e.balance()}};
     std::cout << summary.dump(2) << "\n";
   } catch (const std::exception& e) {
-    std::cerr << "boxdem scene: run failed: " << e.what() << "\n";
+    log.error("run failed: ", e.what());
     return 1;
   }
   return 0;

@@ -22,6 +22,7 @@
 
 #include "service/api/server.hpp"
 #include "service/cli/commands.hpp"
+#include "service/cli/log.hpp"
 #include "service/data_dir.hpp"
 #include "service/executor/executor.hpp"
 #include "service/store/store.hpp"
@@ -53,12 +54,23 @@ void install_signal_handlers() {
 }
 
 int usage_error(const std::string& command, const std::string& message) {
-  std::cerr << "boxdem " << command << ": " << message << "\n";
+  Log("boxdem " + command).error(message);
   return 2;
 }
 
 // The first line of a token file, without trailing white space; nullopt if unreadable or empty.
+// A token others can read is no secret: say so (it still works, so that a shared test setup
+// keeps running), naming the fix.
+void warn_if_readable_by_others(const std::string& path) {
+  std::error_code ec;
+  const auto perms = std::filesystem::status(path, ec).permissions();
+  if (ec || (perms & std::filesystem::perms::others_read) == std::filesystem::perms::none) return;
+  std::cerr << "boxdem: warning: the token file " << path
+            << " is readable by every user of this machine; chmod 600 it\n";
+}
+
 std::optional<std::string> read_token(const std::string& path) {
+  warn_if_readable_by_others(path);
   std::ifstream in(path);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -128,7 +140,7 @@ void run_executor(service::Executor& executor, double poll_s, const std::atomic<
     try {
       executor.poll();
     } catch (const std::exception& e) {
-      std::cerr << "boxdem serve: executor: " << e.what() << std::endl;
+      Log("boxdem serve").warning("executor: ", e.what());
     }
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(poll_s);
     while (!finished && std::chrono::steady_clock::now() < until) {
@@ -312,9 +324,8 @@ int ServeCommand::run() {
           service::SlurmOptions{split_words(sbatch_args), 30});
       executor = std::make_unique<service::BatchExecutor>(
           batch, store, data, *slurm,
-          [](const std::string& line) { std::cerr << "boxdem serve: " << line << std::endl; });
-      std::cerr << "boxdem serve: executor slurm, batch jobs reach the server at "
-                << batch.server_url << std::endl;
+          [](const std::string& line) { Log("boxdem serve").info(line); });
+      Log("boxdem serve").info("executor slurm, batch jobs reach the server at ", batch.server_url);
     }
     std::atomic<bool> finished{false};
     std::thread dispatcher([&] { run_executor(*executor, poll_s, finished); });
@@ -329,7 +340,7 @@ int ServeCommand::run() {
     watcher.join();
     dispatcher.join();
   } catch (const std::exception& e) {
-    std::cerr << "boxdem serve: " << e.what() << "\n";
+    Log("boxdem serve").error(e.what());
     return 1;
   }
   return 0;
@@ -399,7 +410,7 @@ int WorkerCommand::run() {
     service::Worker worker(config, store, *runner);
     return worker.run();
   } catch (const std::exception& e) {
-    std::cerr << "boxdem worker: " << e.what() << "\n";
+    Log("boxdem worker").error(e.what());
     return 1;
   }
 }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "service/cli/commands.hpp"
+#include "service/cli/log.hpp"
 #include "service/cli/spec_check.hpp"
 #include "solver/core/error.hpp"
 #include "solver/run.hpp"
@@ -29,16 +30,16 @@ extern "C" void on_stop_signal(int) {
   g_stop_requested.store(true);
 }
 
-bool read_json_file(const std::string& path, nlohmann::json& out) {
+bool read_json_file(const std::string& path, nlohmann::json& out, const Log& log) {
   std::ifstream in(path);
   if (!in) {
-    std::cerr << "boxdem: cannot read " << path << "\n";
+    log.error("cannot read ", path);
     return false;
   }
   try {
     out = nlohmann::json::parse(in);
   } catch (const nlohmann::json::parse_error& e) {
-    std::cerr << "boxdem: " << path << " is not valid JSON: " << e.what() << "\n";
+    log.error(path, " is not valid JSON: ", e.what());
     return false;
   }
   return true;
@@ -83,8 +84,9 @@ class RunCommand : public Command {
 int RunCommand::run() {
   const bool pad_cache_given = app().count("--pad-cache") > 0;
   nlohmann::json spec;
-  if (!read_json_file(spec_path, spec)) return 2;
-  if (report_schema_violations(spec, "job-spec.schema.json", "boxdem run", spec_path)) return 2;
+  const Log log("boxdem run");
+  if (!read_json_file(spec_path, spec, log)) return 2;
+  if (report_schema_violations(spec, "job-spec.schema.json", log, spec_path)) return 2;
   if (checkpoint.empty()) checkpoint = out_path + ".ckpt";
 
   std::signal(SIGTERM, on_stop_signal);
@@ -123,9 +125,9 @@ int RunCommand::run() {
     if (!quiet) std::fprintf(stderr, "\n");
     if (r.outcome == RunOutcome::kStopped) {
       if (std::filesystem::exists(checkpoint)) {
-        std::cerr << "boxdem: stopped; checkpoint in " << checkpoint << " (resume with --resume)\n";
+        log.info("stopped; checkpoint in ", checkpoint, " (resume with --resume)");
       } else {
-        std::cerr << "boxdem: stopped while the bed's particles were made; no checkpoint\n";
+        log.info("stopped while the bed's particles were made; no checkpoint");
       }
       return 3;
     }
@@ -135,10 +137,12 @@ int RunCommand::run() {
     std::cout << r.summary.dump(2) << "\n";
     return 0;
   } catch (const SpecError& e) {
-    std::cerr << "\nboxdem: invalid spec: " << e.what() << "\n";
+    if (!quiet) std::fprintf(stderr, "\n");  // ends the progress line
+    log.error("invalid spec: ", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "\nboxdem: " << e.what() << "\n";
+    if (!quiet) std::fprintf(stderr, "\n");
+    log.error(e.what());
     return 1;
   }
 }

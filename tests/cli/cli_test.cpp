@@ -33,9 +33,12 @@ std::string quoted(const std::string& arg) {
   return q;
 }
 
-// `boxdem ARGS...`; `streams` picks what is captured ("2>&1": both, "2>/dev/null": stdout).
-CliRun boxdem(const std::vector<std::string>& args, const std::string& streams = "2>&1") {
-  std::string cmd = quoted(BOXDEM_BINARY);
+// `boxdem ARGS...`; `streams` picks what is captured ("2>&1": both, "2>/dev/null": stdout);
+// `env` ("NAME=VALUE ") is set for the command.
+CliRun boxdem(const std::vector<std::string>& args, const std::string& streams = "2>&1",
+              const std::string& env = "") {
+  std::string cmd = env;
+  cmd.append(quoted(BOXDEM_BINARY));
   for (const auto& a : args) cmd.append(" ").append(quoted(a));
   cmd.append(" ").append(streams).append(" </dev/null");
   CliRun r;
@@ -174,4 +177,18 @@ TEST(Cli, SpecWithTwoErrorsListsBoth) {
   EXPECT_EQ(p.code, 2) << p.out;
   EXPECT_TRUE(has(p, "/max_stress_Pa: ")) << p.out;
   EXPECT_TRUE(has(p, "/bogus: ")) << p.out;
+}
+
+// Messages carry their level; BOXDEM_LOG_LEVEL hides the levels below the one it names.
+TEST(Cli, LogLinesCarryTheirLevel) {
+  const fs::path spec = scratch("two_errors_log.json");
+  std::ofstream(spec) << R"({"seed": -3, "cycels": 2})";
+  const CliRun all = boxdem({"run", spec.string(), "-o", scratch("o.h5").string()});
+  EXPECT_TRUE(has(all, "boxdem run: error: " + spec.string() + ": /seed: ")) << all.out;
+  EXPECT_TRUE(has(all, "boxdem run: 2 errors in ")) << all.out;
+  const CliRun errors_only = boxdem({"run", spec.string(), "-o", scratch("o.h5").string()}, "2>&1",
+                                    "BOXDEM_LOG_LEVEL=error ");
+  EXPECT_EQ(errors_only.code, 2);
+  EXPECT_TRUE(has(errors_only, "/cycels: ")) << errors_only.out;
+  EXPECT_FALSE(has(errors_only, "2 errors in")) << errors_only.out;
 }
