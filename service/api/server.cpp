@@ -23,6 +23,7 @@
 #include "service/report/result_figures.hpp"
 #include "service/store/sqlite.hpp"
 #include "service/web/embedded.hpp"
+#include "service/worker/sweeper.hpp"
 #include "solver/core/error.hpp"
 #include "solver/core/fnv.hpp"
 #include "solver/scenario/results_xdmf.hpp"
@@ -1618,6 +1619,7 @@ struct Server::Impl {
 
   void reaper_loop() {
     double last_purge = 0;
+    double last_sweep = 0;  // so the first tick, at start, sweeps what a crash left
     std::unique_lock lock(stop_mutex);
     while (!stopping) {
       lock.unlock();
@@ -1627,6 +1629,10 @@ struct Server::Impl {
         if (now - last_purge > 600) {
           store.purge_idempotency_before(now - config.idempotency_retention_s);
           last_purge = now;
+        }
+        if (now - last_sweep > config.sweep_interval_s) {
+          last_sweep = now;
+          sweep_dead_attempt_files(store, data_dir, config.dead_file_grace_s);
         }
       } catch (const std::exception&) {
         // A busy database now is retried on the next tick.

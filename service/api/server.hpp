@@ -61,6 +61,11 @@ struct ServerConfig {
   } remote_attempts;
   double reap_interval_s = 1.0;
   double idempotency_retention_s = 48 * 3600.0;  // at least the promised 24 h
+  // The files of an attempt that will never be read (killed before publishing, fenced, stopped)
+  // are removed this long after it ended and its batch job, if any, is gone (worker/sweeper.hpp):
+  // long enough for a worker that has not yet seen its lease lost to stop writing.
+  double dead_file_grace_s = 600.0;
+  double sweep_interval_s = 60.0;
 };
 
 class Server {

@@ -837,6 +837,25 @@ int64_t Store::purge_idempotency_before(double unix_s) {
   return n;
 }
 
+std::set<std::string> Store::attempts_with_dead_files(const std::vector<std::string>& attempt_ids,
+                                                      double ended_before) {
+  auto c = connection();
+  Transaction tx(*c, Transaction::Mode::kRead);
+  std::set<std::string> dead;
+  for (const auto& id : attempt_ids) {
+    Query q(
+        c->prepare("SELECT 1 FROM attempts a JOIN jobs j ON j.id = a.job_id "
+                   "WHERE a.id = ? AND a.outcome != 'running' AND a.ended_at < ? "
+                   "AND j.result_attempt_id IS NOT a.id AND j.lease_attempt_id IS NOT a.id "
+                   "AND NOT EXISTS (SELECT 1 FROM samples s WHERE s.file_attempt_id = a.id) "
+                   "AND NOT EXISTS (SELECT 1 FROM dispatches d WHERE d.attempt_id = a.id "
+                   "                AND (d.ended_at IS NULL OR d.ended_at >= ?))"));
+    q.bind(id).bind(ended_before).bind(ended_before);
+    if (q.step()) dead.insert(id);
+  }
+  return dead;
+}
+
 void Store::register_worker(const std::string& worker_id, const std::string& host, int64_t pid) {
   auto c = connection();
   Transaction tx(*c, Transaction::Mode::kWrite);

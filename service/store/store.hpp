@@ -20,6 +20,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -237,6 +238,13 @@ class Store {
   int64_t unfinished_box_tests();
   Metrics metrics();
   int64_t purge_idempotency_before(double unix_s);
+  // Of `attempt_ids`, those whose files no one will read again: the attempt ended before
+  // `ended_before`, holds no lease, is neither its job's published result nor a sample's file,
+  // and a batch job of it (a dispatch) is known gone since before `ended_before` too. Unknown ids
+  // are never returned. Checkpoints are not the caller's to judge by this: the next attempt may
+  // resume from one.
+  std::set<std::string> attempts_with_dead_files(const std::vector<std::string>& attempt_ids,
+                                                 double ended_before);
 
   // --- worker side ----------------------------------------------------------------------------
   void register_worker(const std::string& worker_id, const std::string& host, int64_t pid);

@@ -3,11 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <fstream>
 #include <set>
 #include <thread>
 
 #include "harness.hpp"
+#include "service/data_dir.hpp"
 #include "service/store/store.hpp"
+#include "service/worker/sweeper.hpp"
 
 namespace {
 
@@ -252,6 +256,75 @@ TEST_F(StoreTest, ConcurrentClaimsNeverShareAJob) {
   for (auto& th : threads) th.join();
   EXPECT_EQ(claimed.size(), 60u);
   EXPECT_EQ(std::set<std::string>(claimed.begin(), claimed.end()).size(), 60u);
+}
+
+// Issue 38 item 4: a worker killed between writing and publishing leaves its result and the
+// temporaries of atomic writes; the sweeper removes them once the attempt is fenced (and its
+// batch job gone), never a live attempt's, a published one's, a bed in use or a checkpoint.
+namespace fs = std::filesystem;
+
+class SweeperTest : public StoreTest {
+ protected:
+  DataDir data{dir.path() / "data"};
+  fs::path touch(const fs::path& p) {
+    fs::create_directories(p.parent_path());
+    std::ofstream(p) << "x";
+    return p;
+  }
+};
+
+TEST_F(SweeperTest, RemovesTheFilesOfFencedAttemptsOnly) {
+  data.create();
+  const std::string a = store.create_job(job_for(1), std::nullopt, render).id;
+  const std::string b = store.create_job(job_for(2), std::nullopt, render).id;
+  const Claim dead = claim_job(a);
+  const fs::path dead_h5 = touch(data.result_file(a, dead.attempt_id));
+  fs::path dead_tmp = dead_h5;
+  dead_tmp.replace_extension(".xdmf.tmp-1a2b3c");
+  touch(dead_tmp);
+  const fs::path dead_ckpt = touch(data.checkpoint_file(a, dead.attempt_id));
+  store.fail_infrastructure(dead.attempt_id, "killed");  // fenced: the job is queued again
+  const Claim live = claim_job(a);
+  const fs::path live_h5 = touch(data.result_file(a, live.attempt_id));
+  const Claim published = claim_job(b);
+  const fs::path published_h5 = touch(data.result_file(b, published.attempt_id));
+  ASSERT_EQ(store.publish_box_test(published.attempt_id, json::object(), json::object()),
+            PublishOutcome::kPublished);
+  const auto sample = store.get_sample(*store.get_job(a)->sample_id);
+  ASSERT_TRUE(sample && sample->file_attempt_id);
+  const fs::path bed = touch(data.sample_file(sample->id, *sample->file_attempt_id));
+  const fs::path unknown = touch(data.result_file(a, new_id("att")));
+  const fs::path other = touch(data.root() / "results" / a / "notes.txt");
+
+  // Within the grace nothing goes: a worker that has not seen its lease lost may still write.
+  EXPECT_EQ(sweep_dead_attempt_files(store, data, 3600), 0u);
+  EXPECT_TRUE(fs::exists(dead_h5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(sweep_dead_attempt_files(store, data, 0), 2u);
+  EXPECT_FALSE(fs::exists(dead_h5));
+  EXPECT_FALSE(fs::exists(dead_tmp));
+  for (const fs::path& kept : {dead_ckpt, live_h5, published_h5, bed, unknown, other}) {
+    EXPECT_TRUE(fs::exists(kept)) << kept;
+  }
+}
+
+TEST_F(SweeperTest, WaitsUntilTheBatchJobIsGone) {
+  data.create();
+  store.create_job(job_for(3), std::nullopt, render);
+  const auto reserved = store.reserve_dispatches("slurm", 1);
+  ASSERT_EQ(reserved.size(), 1u);
+  const auto d = reserved[0];
+  ASSERT_TRUE(store.start_dispatched(d.job_id, d.attempt_id, "wrk_0000000000000001", 60));
+  const fs::path bed = touch(data.sample_file(*store.get_job(d.job_id)->sample_id, d.attempt_id));
+  store.fail_infrastructure(d.attempt_id, "node lost");
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(sweep_dead_attempt_files(store, data, 0), 0u) << "squeue may still list it";
+  EXPECT_TRUE(fs::exists(bed));
+  store.end_dispatch(d.attempt_id, "gone from squeue", false);
+  EXPECT_EQ(sweep_dead_attempt_files(store, data, 3600), 0u) << "within the grace";
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(sweep_dead_attempt_files(store, data, 0), 1u);
+  EXPECT_FALSE(fs::exists(bed));
 }
 
 }  // namespace
