@@ -20,6 +20,9 @@ RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DBOXDEM_TESTS=OFF -DBOXDEM_B
 
 FROM debian:12
 ENV DEBIAN_FRONTEND=noninteractive
+# OpenMP threads sleep while they wait, so a job beside other work keeps its time slices
+# (README.md, "What a run costs").
+ENV OMP_WAIT_POLICY=passive
 RUN apt-get update -q \
  && apt-get install -y -q --no-install-recommends libhdf5-103-1 libsqlite3-0 libgomp1 libcpp-httplib0.11 libssl3 \
       ca-certificates curl jq slurm-client munge \
