@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
 
 namespace boxdem::cli {
@@ -23,8 +24,9 @@ std::string range_text(double min, double max, bool integer) {
   const auto show = [integer](double v) {
     return integer ? std::to_string(static_cast<long long>(v)) : short_number(v);
   };
-  const bool low = !std::isinf(min) && (!integer || min > std::numeric_limits<long long>::min());
-  const bool high = !std::isinf(max) && (!integer || max < std::numeric_limits<long long>::max());
+  // An integer's bound at its type's end (an int's 2147483647) is no limit a user means to meet.
+  const bool low = !std::isinf(min) && (!integer || min > std::numeric_limits<int>::min());
+  const bool high = !std::isinf(max) && (!integer || max < std::numeric_limits<int>::max());
   if (low && high) return "must be " + show(min) + " to " + show(max);
   if (low) return "must be at least " + show(min);
   if (high) return "must be at most " + show(max);
@@ -244,6 +246,9 @@ std::vector<std::string> join_option_values(const CLI::App& root, std::vector<st
 
 void configure(CLI::App& app) {
   app.allow_extras();
+  // An option given twice takes its last value, as with the parsers before: a systemd unit's
+  // $BOXDEM_WORKER_ARGS may override the --data written before it.
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.get_formatter()->column_width(36);
   app.get_formatter()->label("TEXT", "TEXT");
 }

@@ -5,11 +5,9 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <cstdint>
 #include <deque>
 #include <functional>
 #include <limits>
-#include <memory>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -17,8 +15,8 @@
 
 namespace boxdem::cli {
 
-// One command's options. Numbers are taken as text by CLI11 and converted by errors(), which
-// leaves each target at its default when its option is absent.
+// One command's options. Numbers are taken as text by CLI11; errors() converts each one given
+// into its target (an absent option leaves its target at the default) and reports the rest.
 class CommandLine {
  public:
   explicit CommandLine(CLI::App& app) : app_(app) {}
@@ -68,7 +66,7 @@ class CommandLine {
   // option's name), then each number that does not convert or is out of range. Empty when fine.
   std::vector<std::string> errors() const;
 
-  // Message helpers, public for the tests' sake and the commands' own checks.
+  // The conversions errors() applies: "" with `out` set, or what is wrong with `text`.
   static std::string convert_integer(const std::string& text, long long min, long long max,
                                      long long& out);
   static std::string convert_number(const std::string& text, double min, double max, double& out);
@@ -112,12 +110,13 @@ class Command {
 std::string closest(const std::string& typed, const std::vector<std::string>& candidates);
 
 // Rewrites "--name VALUE" as "--name=VALUE" (and "-o VALUE" as "-oVALUE") for every option of
-// `root` and of the command named in `args` that takes a value, so that
-// a value that starts with '-' ("--sbatch-args '--partition=x'", "--max-job-cost -1") stays the
-// option's value, as with the hand-written parsers before, and each occurrence takes one value.
+// `root` and of the command named in `args` that takes a value, so that a value that starts with
+// '-' ("--sbatch-args '--partition=x'", "--max-job-cost -1") stays the option's value, as with the
+// hand-written parsers before, and each occurrence takes one value.
 std::vector<std::string> join_option_values(const CLI::App& root, std::vector<std::string> args);
 
-// Applies the settings every `boxdem` command shares (help layout, extras kept for errors()).
+// Applies the settings every `boxdem` command shares: help layout, unknown arguments kept for
+// errors(), and an option given twice taking its last value.
 void configure(CLI::App& app);
 
 }  // namespace boxdem::cli

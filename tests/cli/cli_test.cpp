@@ -155,6 +155,9 @@ TEST(Cli, EveryErrorOfTheLineAtOnce) {
   EXPECT_TRUE(has(r, "--executor: 'slrm' is neither local nor slurm")) << r.out;
   EXPECT_TRUE(has(r, "--http-threads: 0 is out of range: must be 1 to 1024")) << r.out;
   EXPECT_FALSE(has(r, "sbatch")) << r.out;
+  // Given twice, an option takes its last value (a unit's extra arguments override its own).
+  const CliRun twice = boxdem({"worker", "--lease-s", "1", "--lease-s", "0.1"});
+  EXPECT_TRUE(has(twice, "--lease-s: 0.1 is out of range: must be at least 0.5")) << twice.out;
   const CliRun run = boxdem({"run", "--quiet"});
   EXPECT_TRUE(has(run, "SPEC is required")) << run.out;
   EXPECT_TRUE(has(run, "-o OUT.h5 is required")) << run.out;
