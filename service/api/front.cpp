@@ -259,6 +259,11 @@ std::optional<HeadProblem> head_problem(const std::string& b, size_t from, size_
       }
     }
   }
+  // RFC 9112 3.2: a server MUST answer 400 to an HTTP/1.1 request without Host (1.0 has none).
+  if (version == "HTTP/1.1" &&
+      std::find(seen_singletons.begin(), seen_singletons.end(), "host") == seen_singletons.end()) {
+    return bad("an HTTP/1.1 request needs a Host header");
+  }
   if (chunked && !lengths.empty()) {
     return bad("both Transfer-Encoding and Content-Length are sent; send one of them");
   }
