@@ -4,21 +4,14 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "schemas/embedded.hpp"
 #include "service/cli/log.hpp"
-#include "solver/spec/json_schema.hpp"
 
 namespace boxdem::cli {
 
 // Logs "FILE: POINTER: message" as an error for each violation of `spec` against
-// schemas/`schema` (e.g. "job-spec.schema.json"); true if there was any.
-inline bool report_schema_violations(const nlohmann::json& spec, const std::string& schema,
-                                     const Log& log, const std::string& file) {
-  const spec::JsonSchema validator(nlohmann::json::parse(schemas::get(schema)));
-  const auto violations = validator.validate(spec);
-  for (const auto& v : violations) log.error(file, ": ", v.to_string());
-  if (violations.size() > 1) log.info(violations.size(), " errors in ", file);
-  return !violations.empty();
-}
+// schemas/`schema` (e.g. "job-spec.schema.json"), an unknown field with the closest field name
+// the schema knows; true if there was any.
+bool report_schema_violations(const nlohmann::json& spec, const std::string& schema, const Log& log,
+                              const std::string& file);
 
 }  // namespace boxdem::cli

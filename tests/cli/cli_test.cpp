@@ -173,6 +173,7 @@ TEST(Cli, SpecWithTwoErrorsListsBoth) {
     EXPECT_TRUE(has(r, spec.string() + ": /seed: ")) << r.out;
     EXPECT_TRUE(has(r, spec.string() + ": /cycels: ")) << r.out;
     EXPECT_TRUE(has(r, "2 errors in " + spec.string())) << r.out;
+    EXPECT_TRUE(has(r, "(did you mean \"cycles\"?)")) << r.out;
   }
   const fs::path pad = scratch("pad_two_errors.json");
   std::ofstream(pad) << R"({"pad": "soft", "max_stress_Pa": -1, "bogus": true})";
