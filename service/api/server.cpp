@@ -560,7 +560,7 @@ struct Server::Impl {
       reject(400, "bad-idempotency-key", "Bad request",
              "Idempotency-Key must be 1-255 visible ASCII characters other than '%'");
     }
-    return IdempotencyKey{scope, key, canonical_json(body)};
+    return IdempotencyKey{scope, key, canonical_json(body), body.dump()};
   }
 
   // Holds an idempotency key as "being processed" for this request's lifetime.

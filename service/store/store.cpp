@@ -362,7 +362,9 @@ std::optional<StoredResponse> lookup_key(Connection& c, const IdempotencyKey& ke
   q.bind(key.scope).bind(key.key);
   if (!q.step()) return std::nullopt;
   StoredResponse r;
-  r.same_body = q.text(0) == key.fingerprint;
+  const std::string stored = q.text(0);
+  r.same_body = stored == key.fingerprint ||
+                (!key.legacy_fingerprint.empty() && stored == key.legacy_fingerprint);
   r.status = static_cast<int>(q.integer(1));
   r.body = q.text(2);
   r.resource_id = q.text(3);

@@ -93,6 +93,9 @@ struct IdempotencyKey {
   std::string scope;        // e.g. "POST /v1/jobs"
   std::string key;          // the client's Idempotency-Key
   std::string fingerprint;  // canonical JSON of the request body
+  // The body as fingerprinted before numbers were made canonical (nlohmann's dump, where 1.0 is
+  // not 1): a key stored by an older server within the retention still matches its retry.
+  std::string legacy_fingerprint = {};
 };
 
 struct StoredResponse {

@@ -210,6 +210,9 @@ TEST_F(StoreTest, IdempotencyKeyStoresTheResponseWithTheJob) {
   EXPECT_TRUE(again.earlier->same_body);
   IdempotencyKey other{"POST /v1/jobs", "k1", "{\"a\":2}"};
   EXPECT_FALSE(store.find_idempotency(other)->same_body);
+  // A key stored before fingerprints were canonical matches a retry by its legacy fingerprint.
+  IdempotencyKey legacy{"POST /v1/jobs", "k1", "{\"a\":1.5}", "{\"a\":1}"};
+  EXPECT_TRUE(store.find_idempotency(legacy)->same_body);
   EXPECT_EQ(store.purge_idempotency_before(boxdem::service::now_unix_s() + 1), 1);
   EXPECT_FALSE(store.find_idempotency(key));
 }
