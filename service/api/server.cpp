@@ -162,15 +162,10 @@ struct ProblemError {
   throw ProblemError{Problem{status, slug, title, detail, std::move(errors)}};
 }
 
-// Refuses a state change whose If-Match names another version than the one GET offers now.
-void check_if_match(const httplib::Request& req, const std::string& current_etag) {
-  if (!req.has_header("If-Match") ||
-      if_match_holds(req.get_header_value("If-Match"), current_etag)) {
-    return;
-  }
+[[noreturn]] void precondition_failed() {
   reject(412, "precondition-failed", "Precondition failed",
-         "If-Match does not match the current ETag " + current_etag +
-             "; the resource has changed: GET it again and decide");
+         "If-Match does not match the resource's current ETag: it has changed since; GET it "
+         "again and decide");
 }
 
 // Parses one JSON text, refusing what nlohmann would take silently: an object with a repeated
@@ -807,14 +802,15 @@ struct Server::Impl {
                   const httplib::ContentReader& reader) {
     parse_json_body(req, reader, res, false);  // any body is drained, checked and ignored
     const std::string id = checked_id(req, "job", "job");
+    // If-Match is compared with the ETag GET gives, inside the cancel's transaction.
+    std::function<bool(const JobRecord&)> precondition;
     if (req.has_header("If-Match")) {
-      // Checked against the job as it is now; a change between this read and the cancel's own
-      // transaction is not seen (the store's cancel takes no expected version).
-      const auto current = store.get_job(id);
-      if (!current) reject(404, "not-found", "Not found", "no job with this id");
-      check_if_match(req, etag_of(job_json(*current, true).dump()));
+      precondition = [if_match = req.get_header_value("If-Match")](const JobRecord& j) {
+        return if_match_holds(if_match, etag_of(job_json(j, true).dump()));
+      };
     }
-    const CancelOutcome outcome = store.cancel_job(id);
+    const CancelOutcome outcome = store.cancel_job(id, precondition);
+    if (outcome == CancelOutcome::kPreconditionFailed) precondition_failed();
     if (outcome == CancelOutcome::kNotFound)
       reject(404, "not-found", "Not found", "no job with this id");
     auto job = store.get_job(id);
@@ -1089,13 +1085,15 @@ struct Server::Impl {
                        const httplib::ContentReader& reader) {
     parse_json_body(req, reader, res, false);  // any body is drained, checked and ignored
     const std::string id = checked_id(req, "cmp", "campaign");
-    if (req.has_header("If-Match")) {  // as for a job: against the campaign as GET shows it now
-      const auto current = store.get_campaign(id);
-      if (!current) reject(404, "not-found", "Not found", "no campaign with this id");
-      check_if_match(req, etag_of(campaign_json(*current).dump()));
+    std::function<bool(const CampaignRecord&)> precondition;  // If-Match, as for a job
+    if (req.has_header("If-Match")) {
+      precondition = [if_match = req.get_header_value("If-Match")](const CampaignRecord& r) {
+        return if_match_holds(if_match, etag_of(campaign_json(r).dump()));
+      };
     }
-    const auto outcome = store.cancel_campaign(id);
+    const auto outcome = store.cancel_campaign(id, precondition);
     if (!outcome) reject(404, "not-found", "Not found", "no campaign with this id");
+    if (outcome->precondition_failed) precondition_failed();
     auto campaign = store.get_campaign(id);
     if (!campaign) reject(404, "not-found", "Not found", "no campaign with this id");
     bool stopping = false;

@@ -696,11 +696,16 @@ std::vector<JobRecord> Store::list_jobs(const JobFilter& f) {
   return out;
 }
 
-CancelOutcome Store::cancel_job(const std::string& id) {
+CancelOutcome Store::cancel_job(const std::string& id,
+                                const std::function<bool(const JobRecord&)>& precondition) {
   auto c = connection();
   Transaction tx(*c, Transaction::Mode::kWrite);
   auto job = load_job(*c, id);
   if (!job) return CancelOutcome::kNotFound;
+  if (precondition) {
+    job->attempts = load_attempts(*c, id);  // the job as get_job gives it
+    if (!precondition(*job)) return CancelOutcome::kPreconditionFailed;
+  }
   const double now = now_unix_s();
   const CancelOutcome outcome = cancel_one(*c, id, job->state, now);
   if (job->kind == "box_test" && job->sample_id) release_unwanted_sample(*c, *job->sample_id, now);
@@ -708,13 +713,19 @@ CancelOutcome Store::cancel_job(const std::string& id) {
   return outcome;
 }
 
-std::optional<CampaignCancel> Store::cancel_campaign(const std::string& id) {
+std::optional<CampaignCancel> Store::cancel_campaign(
+    const std::string& id, const std::function<bool(const CampaignRecord&)>& precondition) {
   auto c = connection();
   Transaction tx(*c, Transaction::Mode::kWrite);
   {
     Query q(c->prepare("SELECT 1 FROM campaigns WHERE id = ?"));
     q.bind(id);
     if (!q.step()) return std::nullopt;
+  }
+  if (precondition) {
+    const auto campaign = load_campaign(*c, id, true);  // as get_campaign gives it
+    if (!campaign) return std::nullopt;
+    if (!precondition(*campaign)) return CampaignCancel{0, 0, true};
   }
   struct Live {
     std::string id, state;

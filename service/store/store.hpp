@@ -141,12 +141,20 @@ struct CampaignFilter {
   int limit = 50;
 };
 
-enum class CancelOutcome { kCancelled, kCancelling, kAlreadyCancelling, kNotFound, kFinished };
+enum class CancelOutcome {
+  kCancelled,
+  kCancelling,
+  kAlreadyCancelling,
+  kNotFound,
+  kFinished,
+  kPreconditionFailed  // the caller's precondition on the job as it was (If-Match) did not hold
+};
 
 // What a campaign cancel did to the campaign's live box tests.
 struct CampaignCancel {
   int64_t cancelled = 0;   // were queued: cancelled at once
   int64_t cancelling = 0;  // were running (or already cancelling): their workers stop them
+  bool precondition_failed = false;  // nothing was cancelled: the caller's precondition failed
 };
 
 struct Claim {
@@ -227,10 +235,16 @@ class Store {
   std::vector<JobRecord> list_jobs(const JobFilter& filter);
   // Also cancels the preparation of the job's bed when no live box test (of any campaign, or
   // standalone) waits for it any more.
-  CancelOutcome cancel_job(const std::string& id);
+  // `precondition`, when given, sees the job (with its attempts) inside the cancel's transaction
+  // and may refuse it (an If-Match that no longer holds): nothing is changed then.
+  CancelOutcome cancel_job(const std::string& id,
+                           const std::function<bool(const JobRecord&)>& precondition = {});
   // Cancels every live box test of the campaign, then each bed preparation they leave unwanted,
   // in one transaction; nullopt for an unknown campaign. Idempotent.
-  std::optional<CampaignCancel> cancel_campaign(const std::string& id);
+  // `precondition` as for cancel_job, on the campaign as get_campaign gives it; false: nothing
+  // is changed and `precondition_failed` is set in the answer.
+  std::optional<CampaignCancel> cancel_campaign(
+      const std::string& id, const std::function<bool(const CampaignRecord&)>& precondition = {});
   // The stored summary of a succeeded job (null otherwise) and the job's state.
   std::optional<std::pair<std::string, nlohmann::json>> get_summary(const std::string& id);
   std::optional<CampaignRecord> get_campaign(const std::string& id);

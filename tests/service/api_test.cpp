@@ -124,7 +124,10 @@ TEST_F(ApiTest, SubmitPollSummaryDownloadAndETag) {
 TEST_F(ApiTest, CancelQueuedJobAtOnce) {
   auto c = client();  // no worker: the job stays queued
   const std::string id = post_json(c, "/v1/jobs", tiny_spec(3))["id"];
-  auto res = c.Post("/v1/jobs/" + id + "/cancel");
+  // If-Match: the ETag GET gives is the version cancelled (a stale one is in the bad-request
+  // table).
+  const std::string etag = c.Get("/v1/jobs/" + id)->get_header_value("ETag");
+  auto res = c.Post("/v1/jobs/" + id + "/cancel", {{"If-Match", etag}}, "", "application/json");
   ASSERT_EQ(res->status, 200) << res->body;
   EXPECT_EQ(json::parse(res->body)["state"], "cancelled");
   EXPECT_EQ(get_json(c, "/v1/jobs/" + id)["state"], "cancelled");

@@ -404,7 +404,14 @@ TEST_F(CampaignApiTest, CancelIsIdempotentAndSparesABedAStandaloneJobWaitsFor) {
   EXPECT_EQ(created["preparations"]["queued"], 2);
   const std::string alone = post_json(c, "/v1/jobs", tiny_spec(1))["id"];
 
-  auto res = c.Post("/v1/campaigns/" + id + "/cancel");
+  // If-Match (issue 38): a stale ETag changes nothing (412), the one GET gives cancels.
+  problem(c.Post("/v1/campaigns/" + id + "/cancel", {{"If-Match", "\"0000000000000000\""}}, "",
+                 "application/json"),
+          412);
+  EXPECT_EQ(get_json(c, "/v1/campaigns/" + id)["state"], "queued");
+  const std::string etag = c.Get("/v1/campaigns/" + id)->get_header_value("ETag");
+  auto res =
+      c.Post("/v1/campaigns/" + id + "/cancel", {{"If-Match", etag}}, "", "application/json");
   ASSERT_EQ(res->status, 200) << res->body;
   const json cancelled = json::parse(res->body);
   EXPECT_EQ(cancelled["state"], "cancelled");
