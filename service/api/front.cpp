@@ -222,6 +222,14 @@ std::optional<HeadProblem> head_problem(const std::string& b, size_t from, size_
         return bad("the header " + printable(name) + " contains a control character");
       }
     }
+    // The library percent-decodes header values: "chunke%64" would be chunked to it and not to a
+    // proxy. No value of these has a reason to hold a '%' (a token68 has none).
+    if (value.find('%') != std::string::npos &&
+        (name == "host" || name == "content-length" || name == "transfer-encoding" ||
+         name == "content-type" || name == "content-encoding" || name == "authorization")) {
+      return bad("the header " + printable(name) +
+                 " contains a '%', which this server would read percent-decoded");
+    }
     for (const char* single : kSingletonHeaders) {
       if (name != single) continue;
       if (std::find(seen_singletons.begin(), seen_singletons.end(), name) !=

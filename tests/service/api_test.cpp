@@ -308,6 +308,10 @@ TEST_F(ApiTest, BadRequestsGetTheirProblemAndChangeNothing) {
       {"obsolete folding", get + "X-A: a\r\n b\r\n\r\n", 400, ""},
       {"space before colon", get + "X-A : a\r\n\r\n", 400, ""},
       {"HTTP/1.1 without Host", "GET /v1/jobs HTTP/1.1\r\n\r\n", 400, ""},
+      {"percent in Transfer-Encoding",
+       "POST /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\n" + json_ct +
+           "Transfer-Encoding: chunke%64\r\n\r\n" + chunked("{}", 2),
+       400, ""},
       {"two Host headers", get + "Host: 127.0.0.1\r\n\r\n", 400, ""},
       {"1000 headers", get + many_headers + "\r\n", 431, ""},
       {"header line over 8 KiB", get + "X-A: " + std::string(9000, 'a') + "\r\n\r\n", 431, ""},
