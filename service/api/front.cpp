@@ -97,7 +97,8 @@ struct HeadProblem {
 };
 
 bool is_tchar(unsigned char ch) {
-  return std::isalnum(ch) || std::strchr("!#$%&'*+-.^_`|~", ch) != nullptr;
+  // strchr finds the terminator for a NUL: never a token character.
+  return std::isalnum(ch) || (ch != 0 && std::strchr("!#$%&'*+-.^_`|~", ch) != nullptr);
 }
 
 // A header's name as the detail may quote it: printable ASCII only, at most 40 characters.

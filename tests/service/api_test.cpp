@@ -303,6 +303,7 @@ TEST_F(ApiTest, BadRequestsGetTheirProblemAndChangeNothing) {
        400, ""},
       {"header without colon", get + "Foo bar\r\n\r\n", 400, ""},
       {"NUL in a header", get + std::string("X-A: a\0b\r\n\r\n", 12), 400, ""},
+      {"NUL in a header name", get + std::string("X-A\0: b\r\n\r\n", 11), 400, ""},
       {"control in a header", get + "X-A: a\x01b\r\n\r\n", 400, ""},
       {"bare LF", "GET /v1/jobs HTTP/1.1\nHost: 127.0.0.1\r\n\r\n", 400, ""},
       {"obsolete folding", get + "X-A: a\r\n b\r\n\r\n", 400, ""},
