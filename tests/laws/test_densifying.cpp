@@ -104,6 +104,32 @@ TEST(Densifying, TenTimesTheBoxTestPressureDoesNotReachTheClosure) {
   EXPECT_GT(force / kK0, 30.0 * kClosure);
 }
 
+// Why the soft pad can read a stiffer box than the hard one (docs/results.md, issue 30): the
+// presets share the closure and the knee and differ in k0 only (hard = 4.70 x soft). At one
+// force, the softer spring sits nearer its closure, and below the knee its tangent then grows
+// as F^(3/2) / k0^(1/2): above about 3 k0_soft dc the soft spring is the stiffer one, up to
+// 1.9 x, until it passes its knee. Uniform 0.04-0.53 MPa (the calibration) loads a spring to
+// about 1.3 k0_soft dc, where the soft one is softer; the 1.5-7 MPa under stones loads it to
+// 4-17 k0_soft dc, where it is 1.2-1.6 x stiffer.
+TEST(Densifying, AtOneForceTheSofterSpringIsStifferBelowItsKnee) {
+  const Densification s = make_densification(kClosure, 0.9);  // the presets' knee
+  const double k_soft = kK0, k_hard = 4.70 * kK0;
+  const auto tangent_at = [&](double k0, double force) {
+    double lo = 0.0, hi = 10.0 * kClosure;
+    for (int i = 0; i < 200; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (densifying_spring(k0, s, mid).force_N < force ? lo : hi) = mid;
+    }
+    return densifying_spring(k0, s, lo).stiffness_N_per_m;
+  };
+  const double unit = k_soft * kClosure;
+  EXPECT_LT(tangent_at(k_soft, 1.0 * unit), 0.7 * tangent_at(k_hard, 1.0 * unit));
+  EXPECT_GT(tangent_at(k_soft, 10.0 * unit), 1.4 * tangent_at(k_hard, 10.0 * unit));
+  EXPECT_GT(tangent_at(k_soft, 50.0 * unit), 1.8 * tangent_at(k_hard, 50.0 * unit));
+  // Past the soft knee (F(d*) = 90 k0 dc) the order returns.
+  EXPECT_LT(tangent_at(k_soft, 300.0 * unit), tangent_at(k_hard, 300.0 * unit));
+}
+
 TEST(Densifying, RefusesParametersOutOfRange) {
   EXPECT_THROW(make_densification(-1e-3, kKnee), std::invalid_argument);
   EXPECT_THROW(make_densification(std::numeric_limits<double>::infinity(), kKnee),
