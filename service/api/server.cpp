@@ -353,6 +353,22 @@ json page_json(const char* key, const std::vector<Row>& rows, int page, const Re
   return {{key, std::move(items)}, {"next_cursor", std::move(next)}};
 }
 
+// One page of a list whose filter has `name`, `limit` and `before_seq`: the parameters every list
+// shares read into it, the rows fetched with one more than the page, and the page rendered.
+template <typename Filter, typename Fetch, typename Render>
+json list_page(const httplib::Request& req, const char* key, Filter filter, const Fetch& fetch,
+               const Render& render) {
+  if (req.has_param("name")) {
+    const std::string n = req.get_param_value("name");
+    if (n.size() > 200) bad_parameter("name", "must be at most 200 characters long");
+    filter.name = n;
+  }
+  page_params(req, filter.limit, filter.before_seq);
+  const int page = filter.limit;
+  filter.limit = page + 1;
+  return page_json(key, fetch(filter), page, render);
+}
+
 struct JobCost {
   double cycles = 0;
   double clumps = 0;
@@ -785,17 +801,9 @@ struct Server::Impl {
       if (!is_valid_id(c, "cmp")) bad_parameter("campaign", "is not a campaign id");
       filter.campaign_id = c;
     }
-    if (req.has_param("name")) {
-      const std::string n = req.get_param_value("name");
-      if (n.size() > 200) bad_parameter("name", "must be at most 200 characters long");
-      filter.name = n;
-    }
-    page_params(req, filter.limit, filter.before_seq);
-    const int page = filter.limit;
-    filter.limit = page + 1;  // one more tells whether another page exists
-    const auto jobs = store.list_jobs(filter);
+    const auto fetch = [this](const auto& f) { return store.list_jobs(f); };
     const auto render = [](const JobRecord& j) { return job_json(j, false); };
-    write_json(res, 200, page_json("jobs", jobs, page, render).dump());
+    write_json(res, 200, list_page(req, "jobs", filter, fetch, render).dump());
   }
 
   void cancel_job(const httplib::Request& req, httplib::Response& res,
@@ -1066,17 +1074,10 @@ struct Server::Impl {
 
   void list_campaigns(const httplib::Request& req, httplib::Response& res) {
     check_known_params(req, {"name", "limit", "cursor"});
-    CampaignFilter filter;
-    if (req.has_param("name")) {
-      const std::string n = req.get_param_value("name");
-      if (n.size() > 200) bad_parameter("name", "must be at most 200 characters long");
-      filter.name = n;
-    }
-    page_params(req, filter.limit, filter.before_seq);
-    const int page = filter.limit;
-    filter.limit = page + 1;  // one more tells whether another page exists
-    const auto campaigns = store.list_campaigns(filter);
-    write_json(res, 200, page_json("campaigns", campaigns, page, campaign_list_item_json).dump());
+    const auto fetch = [this](const auto& f) { return store.list_campaigns(f); };
+    write_json(
+        res, 200,
+        list_page(req, "campaigns", CampaignFilter{}, fetch, campaign_list_item_json).dump());
   }
 
   // Idempotent, unlike a job's cancel: a campaign with nothing left to cancel answers 200 with

@@ -52,10 +52,6 @@ bool to_png(const std::filesystem::path& svg, const std::filesystem::path& png) 
   return WIFEXITED(status) && WEXITSTATUS(status) == 0;
 }
 
-std::string html_escape(const std::string& s) {
-  return report::xml_escape(s);
-}
-
 class SummaryCommand : public Command {
  public:
   explicit SummaryCommand(CLI::App& app) : Command(app) {
@@ -162,8 +158,8 @@ int PlotCommand::run() {
         ++png_failed;
       }
     }
-    index += "<p><img src=\"" + html_escape(fig.id) + ".svg\" alt=\"" + html_escape(fig.title) +
-             "\"></p>\n";
+    index += "<p><img src=\"" + report::xml_escape(fig.id) + ".svg\" alt=\"" +
+             report::xml_escape(fig.title) + "\"></p>\n";
   }
   index += "</body></html>\n";
   std::ofstream(std::filesystem::path(out_dir) / "index.html", std::ios::binary) << index;

@@ -129,12 +129,13 @@ Figure figure(std::string id, std::string title, std::string x_label, std::strin
 
 Series line(std::string label, std::vector<double> x, std::vector<double> y,
             Series::Style style = Series::Style::kLine) {
-  Series s;
-  s.label = std::move(label);
-  s.x = std::move(x);
-  s.y = std::move(y);
-  s.style = style;
-  return s;
+  return make_series(std::move(label), std::move(x), std::move(y), style);
+}
+
+// Whether a summary is a pad run's: its pad compresses in some cycle.
+bool has_pad(const json& summary) {
+  const std::vector<double> c = cycle_values(summary, "pad_compression_mm");
+  return std::any_of(c.begin(), c.end(), [](double v) { return std::isfinite(v) && v != 0.0; });
 }
 
 // The box's section and the sleeper's outline in the y-z plane, in metres, as grey lines.
@@ -380,20 +381,15 @@ std::vector<Figure> campaign_figures(const json& campaign, const std::vector<Cam
   const json results = campaign.value("results", json::object());
   std::vector<std::string> variants;
   for (const auto& [name, v] : results.items()) variants.push_back(name);
-  const bool any_pad = std::any_of(runs.begin(), runs.end(), [](const CampaignRun& r) {
-    return !r.summary.is_null() && !cycle_values(r.summary, "pad_compression_mm").empty() &&
-           std::any_of(r.summary["cycles"].begin(), r.summary["cycles"].end(),
-                       [](const json& c) { return c.value("pad_compression_mm", 0.0) != 0.0; });
-  });
+  const bool any_pad = std::any_of(runs.begin(), runs.end(),
+                                   [](const CampaignRun& r) { return has_pad(r.summary); });
   for (const CycleQuantity& q : cycle_quantities()) {
     if (q.pad_only && !any_pad) continue;
     Figure fig =
         figure(q.id, std::string(q.title) + ": mean +- sd per variant", "cycle", q.y_label);
     fig.integer_x = true;
     for (std::size_t v = 0; v < variants.size(); ++v) {
-      static constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
-                                                 "#9467bd", "#8c564b", "#e377c2", "#17becf"};
-      const std::string colour = kColours[v % 8];
+      const std::string colour = palette_colour(v);
       const std::string& name = variants[v];
       for (const CampaignRun& r : runs) {
         if (r.variant != name || r.summary.is_null()) continue;

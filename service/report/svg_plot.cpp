@@ -70,6 +70,20 @@ std::size_t drawn_count(const Series& s) {
 
 }  // namespace
 
+Series make_series(std::string label, std::vector<double> x, std::vector<double> y,
+                   Series::Style style) {
+  Series s;
+  s.label = std::move(label);
+  s.x = std::move(x);
+  s.y = std::move(y);
+  s.style = style;
+  return s;
+}
+
+const char* palette_colour(std::size_t k) {
+  return kPalette[k % kPalette.size()];
+}
+
 std::string xml_escape(std::string_view text) {
   // Names and warnings are shown, not stored: a control character is dropped rather than
   // refused (io::xml_escape refuses it, as a file must not silently change).
@@ -227,7 +241,7 @@ std::string render_svg(const Figure& fig, int width, int height) {
   std::size_t palette_at = 0;
   std::vector<std::string> colours;
   for (const Series& s : fig.series) {
-    colours.push_back(s.colour.empty() ? kPalette[palette_at++ % kPalette.size()] : s.colour);
+    colours.push_back(s.colour.empty() ? palette_colour(palette_at++) : s.colour);
   }
   o << "<g clip-path=\"url(#" << clip << ")\">\n";
   for (std::size_t k = 0; k < fig.series.size(); ++k) {

@@ -43,6 +43,13 @@ struct Figure {
   std::optional<double> x_min, x_max, y_min, y_max;  // forced bounds; else from the data
 };
 
+// A series from its data, for the common case of no weights, error bars or styling.
+Series make_series(std::string label, std::vector<double> x, std::vector<double> y,
+                   Series::Style style = Series::Style::kLineMarkers);
+
+// The k-th colour of the palette that series without a colour of their own get, in order.
+const char* palette_colour(std::size_t k);
+
 // Round tick values ("1, 2, 5 x 10^k" steps) covering [lo, hi] with about `target` ticks.
 std::vector<double> nice_ticks(double lo, double hi, int target);
 

@@ -37,16 +37,6 @@ std::vector<std::pair<std::string, int>> series_of(const std::string& svg) {
   return out;
 }
 
-Series series(std::string label, std::vector<double> x, std::vector<double> y,
-              Series::Style style = Series::Style::kLineMarkers) {
-  Series s;
-  s.label = std::move(label);
-  s.x = std::move(x);
-  s.y = std::move(y);
-  s.style = style;
-  return s;
-}
-
 const Figure* find(const std::vector<Figure>& figs, const std::string& id) {
   for (const Figure& f : figs) {
     if (f.id == id) return &f;
@@ -108,7 +98,7 @@ TEST(SvgPlot, EscapesTextAndCarriesNoActiveOrInlineStyle) {
   Figure f;
   f.id = "t";
   f.title = "a <script>alert('x')</script> & \"b\"\x01";
-  f.series.push_back(series("<img src=x>", {0, 1}, {0, 1}));
+  f.series.push_back(boxdem::report::make_series("<img src=x>", {0, 1}, {0, 1}));
   f.notes = {"note <b>"};
   const std::string svg = boxdem::report::render_svg(f);
   EXPECT_EQ(svg.find("<script"), std::string::npos);
@@ -123,8 +113,10 @@ TEST(SvgPlot, EscapesTextAndCarriesNoActiveOrInlineStyle) {
 TEST(SvgPlot, CountsFinitePointsAndBreaksLinesAtGaps) {
   Figure f;
   f.id = "gaps";
-  f.series.push_back(series("k", {1, 2, 3, 4, 5}, {1, kNaN, 3, 4, 5}, Series::Style::kLine));
-  Series seg = series("net", {0, 1, 1, kNaN, 2, 3}, {0, 1, 1, 2, 2, 3}, Series::Style::kSegments);
+  f.series.push_back(
+      boxdem::report::make_series("k", {1, 2, 3, 4, 5}, {1, kNaN, 3, 4, 5}, Series::Style::kLine));
+  Series seg = boxdem::report::make_series("net", {0, 1, 1, kNaN, 2, 3}, {0, 1, 1, 2, 2, 3},
+                                           Series::Style::kSegments);
   seg.weight = {1.0, 0.5, 0.0};
   f.series.push_back(seg);
   const std::string svg = boxdem::report::render_svg(f);
