@@ -26,9 +26,10 @@ std::vector<double> read_or_empty(const io::File& f, const std::string& path) {
 }
 
 // Keeps every k-th sample and the last one, k chosen so at most kMaxLinePoints remain.
-std::vector<double> thin(const std::vector<double>& v, std::size_t n_total) {
-  if (n_total <= kMaxLinePoints) return v;
-  const std::size_t k = (n_total + kMaxLinePoints - 1) / kMaxLinePoints;
+// The observables of a run are one table, so every column of it is thinned alike.
+std::vector<double> thin(const std::vector<double>& v) {
+  if (v.size() <= kMaxLinePoints) return v;
+  const std::size_t k = (v.size() + kMaxLinePoints - 1) / kMaxLinePoints;
   std::vector<double> out;
   for (std::size_t i = 0; i < v.size(); i += k) out.push_back(v[i]);
   if (!v.empty() && (v.size() - 1) % k != 0) out.push_back(v.back());
@@ -256,17 +257,16 @@ std::vector<Figure> run_figures(const std::vector<RunData>& runs) {
         figure("fig15_mean_force", "Mean contact force vs time (Fig. 15)", "time (s)", "force (N)");
     for (const RunData& r : runs) {
       if (r.t_s.empty()) continue;
-      const std::size_t n = r.t_s.size();
-      const std::vector<double> t = thin(r.t_s, n);
+      const std::vector<double> t = thin(r.t_s);
       // Settlement is stored downwards-positive, as the paper plots it.
-      disp.series.push_back(line(r.label, t, thin(scaled(r.displacement_m, 1e3), n)));
-      Series target = line(r.label + " target", t, thin(scaled(r.target_N, 1e-3), n));
+      disp.series.push_back(line(r.label, t, thin(scaled(r.displacement_m, 1e3))));
+      Series target = line(r.label + " target", t, thin(scaled(r.target_N, 1e-3)));
       target.dashed = true;
       target.stroke_width = 1.2;
-      force.series.push_back(line(r.label + " achieved", t, thin(scaled(r.achieved_N, 1e-3), n)));
+      force.series.push_back(line(r.label + " achieved", t, thin(scaled(r.achieved_N, 1e-3))));
       force.series.push_back(target);
-      fmax.series.push_back(line(r.label, t, thin(r.max_contact_N, n)));
-      fmean.series.push_back(line(r.label, t, thin(r.mean_contact_N, n)));
+      fmax.series.push_back(line(r.label, t, thin(r.max_contact_N)));
+      fmean.series.push_back(line(r.label, t, thin(r.mean_contact_N)));
     }
     disp.notes = warnings;
     figs.push_back(disp);

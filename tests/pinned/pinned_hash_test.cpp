@@ -5,7 +5,7 @@
 // bond failures, the clock) is compared with a pinned value.
 //
 // The rule: a pinned value may change only in a commit that says it changes physics and gives
-// the new value (README, "Contributing"). A refactor, a faster kernel or a new store leaves every
+// the new value (docs/developers.md, "Pinned trajectories"). A refactor, a faster kernel or a new store leaves every
 // value as it is; a one-ulp change anywhere in a law shows here.
 //
 // Each scene is run on 1 and 2 threads with the widest batched-kernel build this CPU has, and on
